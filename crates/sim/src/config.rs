@@ -1,0 +1,336 @@
+//! Scene, physics and episode configuration with the paper's defaults and a harder preset.
+//!
+//! All user-facing lengths are millimetres (`_mm`), angles radians (`_rad`), forces newtons
+//! (`_n`), moments newton-metres (`_nm`), times seconds (`_s`). Rapier itself runs in SI metres.
+
+use pead_controller::{ComplianceConfig, ConfigError, EpisodeConfig, PlannerConfig, RewardConfig};
+
+/// Geometry of the peg group and the fixed hole block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeometryConfig {
+    /// Peg axis positions (x, y) in mm in the layout frame; holes sit on the same axes.
+    /// Default: an L of three pegs, 50 mm apart in X and 40 mm in Y (asymmetric).
+    pub peg_positions_mm: Vec<[f64; 2]>,
+    /// Side of the square peg cross-section, mm (paper: 9.9).
+    pub peg_side_mm: f64,
+    /// Peg length below the holder, mm (paper: 30).
+    pub peg_length_mm: f64,
+    /// Side of the square hole, mm (paper: 10).
+    pub hole_side_mm: f64,
+    /// Hole depth, mm (paper: 30).
+    pub hole_depth_mm: f64,
+    /// Block material around the outermost holes, mm.
+    pub block_margin_mm: f64,
+    /// Thickness of the block floor under the holes, mm.
+    pub floor_thickness_mm: f64,
+    /// Peg density, kg/m³ (steel 7850).
+    pub peg_density_kg_m3: f64,
+    /// Extra rigid mass between sensor and pegs (holder plate), kg, lumped at the sensor point.
+    pub holder_mass_kg: f64,
+}
+
+impl Default for GeometryConfig {
+    fn default() -> Self {
+        Self {
+            peg_positions_mm: vec![[0.0, 0.0], [50.0, 0.0], [0.0, 40.0]],
+            peg_side_mm: 9.9,
+            peg_length_mm: 30.0,
+            hole_side_mm: 10.0,
+            hole_depth_mm: 30.0,
+            block_margin_mm: 15.0,
+            floor_thickness_mm: 10.0,
+            peg_density_kg_m3: 7850.0,
+            holder_mass_kg: 0.0,
+        }
+    }
+}
+
+/// Solver, contact and robot-coupling parameters. See `docs/physics.md` for the evidence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhysicsConfig {
+    /// Physics time step, s.
+    pub dt_s: f64,
+    /// Rapier solver iterations (substeps) per physics step.
+    pub solver_iterations: usize,
+    /// Control period (one RL/compliance step), s; an integer multiple of `dt_s`.
+    pub control_period_s: f64,
+    /// Coulomb friction coefficient peg/block.
+    pub friction: f64,
+    /// Contact spring natural frequency, Hz (Rapier's default is 30 Hz: far too soft here).
+    pub contact_frequency_hz: f64,
+    /// Contact spring damping ratio.
+    pub contact_damping_ratio: f64,
+    /// Contact prediction distance, mm.
+    pub prediction_distance_mm: f64,
+    /// Penetration the solver leaves uncorrected, mm.
+    pub allowed_linear_error_mm: f64,
+    /// Robot + sensor translational stiffness (per axis), N/m.
+    pub coupling_linear_stiffness_n_per_m: f64,
+    /// Robot + sensor rotational stiffness (per axis), N·m/rad.
+    pub coupling_angular_stiffness_nm_per_rad: f64,
+    /// Coupling damping as a fraction of critical damping of the held peg group.
+    pub coupling_damping_ratio: f64,
+    /// Gravity magnitude along −z, m/s².
+    pub gravity_m_s2: f64,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            solver_iterations: 8,
+            control_period_s: 0.05,
+            friction: 0.3,
+            contact_frequency_hz: 4000.0,
+            contact_damping_ratio: 1.0,
+            prediction_distance_mm: 0.05,
+            allowed_linear_error_mm: 0.001,
+            coupling_linear_stiffness_n_per_m: 1e5,
+            coupling_angular_stiffness_nm_per_rad: 400.0,
+            coupling_damping_ratio: 0.7,
+            gravity_m_s2: 9.81,
+        }
+    }
+}
+
+impl PhysicsConfig {
+    /// Physics steps per control step (`control_period_s / dt_s`, rounded).
+    pub fn substeps_per_control(&self) -> usize {
+        (self.control_period_s / self.dt_s).round() as usize
+    }
+}
+
+/// Random initial pose error and pre-insertion depth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitConfig {
+    /// Half-range of the uniform position error per axis, mm (paper ±0.2).
+    pub position_error_mm: f64,
+    /// Half-range of the uniform rotation error per axis, rad (paper ±0.5°).
+    pub rotation_error_rad: f64,
+    /// Depth of the peg tips inside the holes at the start of an episode, mm.
+    pub initial_depth_mm: f64,
+    /// Time the robot takes to move from the aligned pose to the erroneous start pose during
+    /// reset, s. A jump instead would fling the pegs into the walls (48 µm penetration).
+    pub approach_s: f64,
+}
+
+impl Default for InitConfig {
+    fn default() -> Self {
+        Self {
+            position_error_mm: 0.2,
+            rotation_error_rad: 0.5f64.to_radians(),
+            initial_depth_mm: 1.0,
+            approach_s: 0.02,
+        }
+    }
+}
+
+/// Everything one simulated environment needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SimConfig {
+    /// Peg and block geometry.
+    pub geometry: GeometryConfig,
+    /// Solver, contacts and robot coupling.
+    pub physics: PhysicsConfig,
+    /// Initial error distribution.
+    pub init: InitConfig,
+    /// Compliance law (K̂, A, F_ref, action bounds).
+    pub compliance: ComplianceConfig,
+    /// Constant-velocity planner.
+    pub planner: PlannerConfig,
+    /// Reward coefficients.
+    pub reward: RewardConfig,
+    /// Episode length and limits.
+    pub episode: EpisodeConfig,
+}
+
+impl SimConfig {
+    /// The paper's task (section IV-A) with pead's physics defaults.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// A harder task: see `docs/physics.md` ("hard preset") for the physical reasoning.
+    pub fn hard() -> Self {
+        let mut c = Self::default();
+        c.physics.friction = 0.5;
+        c.init.position_error_mm = 0.4;
+        c.init.rotation_error_rad = 1.0f64.to_radians();
+        c
+    }
+
+    /// Looks a preset up by name (`"paper"` or `"hard"`).
+    pub fn preset(name: &str) -> Option<Self> {
+        match name {
+            "paper" | "default" => Some(Self::paper()),
+            "hard" => Some(Self::hard()),
+            _ => None,
+        }
+    }
+
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.compliance.validate()?;
+        self.planner.validate()?;
+        self.reward.validate()?;
+        self.episode.validate()?;
+        let g = &self.geometry;
+        if g.peg_positions_mm.is_empty() {
+            return Err(ConfigError::Empty { field: "geometry.peg_positions_mm".into() });
+        }
+        for (i, p) in g.peg_positions_mm.iter().enumerate() {
+            for (j, v) in p.iter().enumerate() {
+                finite(&format!("geometry.peg_positions_mm[{i}][{j}]"), *v)?;
+            }
+        }
+        positive("geometry.peg_side_mm", g.peg_side_mm)?;
+        positive("geometry.peg_length_mm", g.peg_length_mm)?;
+        positive("geometry.hole_side_mm", g.hole_side_mm)?;
+        positive("geometry.hole_depth_mm", g.hole_depth_mm)?;
+        positive("geometry.block_margin_mm", g.block_margin_mm)?;
+        positive("geometry.floor_thickness_mm", g.floor_thickness_mm)?;
+        positive("geometry.peg_density_kg_m3", g.peg_density_kg_m3)?;
+        non_negative("geometry.holder_mass_kg", g.holder_mass_kg)?;
+        if g.peg_side_mm >= g.hole_side_mm {
+            return Err(ConfigError::OutOfRange {
+                field: "geometry.peg_side_mm".into(),
+                value: g.peg_side_mm,
+                min: 0.0,
+                max: g.hole_side_mm,
+            });
+        }
+        // Holes closer than one hole side would merge into one pocket.
+        for (i, a) in g.peg_positions_mm.iter().enumerate() {
+            for b in &g.peg_positions_mm[i + 1..] {
+                let gap = (a[0] - b[0]).abs().max((a[1] - b[1]).abs());
+                if gap < 2.0 * g.hole_side_mm {
+                    return Err(ConfigError::OutOfRange {
+                        field: format!("geometry.peg_positions_mm[{i}]"),
+                        value: gap,
+                        min: 2.0 * g.hole_side_mm,
+                        max: f64::INFINITY,
+                    });
+                }
+            }
+        }
+        let p = &self.physics;
+        positive("physics.dt_s", p.dt_s)?;
+        positive("physics.control_period_s", p.control_period_s)?;
+        if p.solver_iterations == 0 {
+            return Err(ConfigError::OutOfRange {
+                field: "physics.solver_iterations".into(),
+                value: 0.0,
+                min: 1.0,
+                max: f64::INFINITY,
+            });
+        }
+        let ratio = p.control_period_s / p.dt_s;
+        if ratio < 1.0 || (ratio - ratio.round()).abs() > 1e-6 {
+            return Err(ConfigError::OutOfRange {
+                field: "physics.control_period_s".into(),
+                value: p.control_period_s,
+                min: p.dt_s,
+                max: f64::INFINITY,
+            });
+        }
+        non_negative("physics.friction", p.friction)?;
+        positive("physics.contact_frequency_hz", p.contact_frequency_hz)?;
+        positive("physics.contact_damping_ratio", p.contact_damping_ratio)?;
+        positive("physics.prediction_distance_mm", p.prediction_distance_mm)?;
+        non_negative("physics.allowed_linear_error_mm", p.allowed_linear_error_mm)?;
+        positive("physics.coupling_linear_stiffness_n_per_m", p.coupling_linear_stiffness_n_per_m)?;
+        positive(
+            "physics.coupling_angular_stiffness_nm_per_rad",
+            p.coupling_angular_stiffness_nm_per_rad,
+        )?;
+        non_negative("physics.coupling_damping_ratio", p.coupling_damping_ratio)?;
+        non_negative("physics.gravity_m_s2", p.gravity_m_s2)?;
+        let i = &self.init;
+        non_negative("init.position_error_mm", i.position_error_mm)?;
+        non_negative("init.rotation_error_rad", i.rotation_error_rad)?;
+        non_negative("init.initial_depth_mm", i.initial_depth_mm)?;
+        non_negative("init.approach_s", i.approach_s)?;
+        if i.initial_depth_mm >= g.hole_depth_mm.min(g.peg_length_mm) {
+            return Err(ConfigError::OutOfRange {
+                field: "init.initial_depth_mm".into(),
+                value: i.initial_depth_mm,
+                min: 0.0,
+                max: g.hole_depth_mm.min(g.peg_length_mm),
+            });
+        }
+        if self.planner.target_depth_mm > g.hole_depth_mm {
+            return Err(ConfigError::OutOfRange {
+                field: "planner.target_depth_mm".into(),
+                value: self.planner.target_depth_mm,
+                min: 0.0,
+                max: g.hole_depth_mm,
+            });
+        }
+        Ok(())
+    }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() { Ok(()) } else { Err(ConfigError::NonFinite { field: field.into(), value: v }) }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    finite(field, v)?;
+    if v > 0.0 { Ok(()) } else { Err(ConfigError::NotPositive { field: field.into(), value: v }) }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
+    finite(field, v)?;
+    if v >= 0.0 { Ok(()) } else { Err(ConfigError::Negative { field: field.into(), value: v }) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate() {
+        SimConfig::paper().validate().unwrap();
+        SimConfig::hard().validate().unwrap();
+    }
+
+    #[test]
+    fn nan_friction_is_rejected_by_name() {
+        let mut c = SimConfig::paper();
+        c.physics.friction = f64::NAN;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("physics.friction"), "{e}");
+    }
+
+    #[test]
+    fn empty_peg_list_is_rejected() {
+        let mut c = SimConfig::paper();
+        c.geometry.peg_positions_mm.clear();
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("peg_positions_mm"), "{e}");
+    }
+
+    #[test]
+    fn negative_stiffness_is_rejected_by_name() {
+        let mut c = SimConfig::paper();
+        c.physics.coupling_linear_stiffness_n_per_m = -1.0;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("coupling_linear_stiffness_n_per_m"), "{e}");
+    }
+
+    #[test]
+    fn peg_wider_than_hole_is_rejected() {
+        let mut c = SimConfig::paper();
+        c.geometry.peg_side_mm = 10.0;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("peg_side_mm"), "{e}");
+    }
+
+    #[test]
+    fn control_period_must_be_a_multiple_of_dt() {
+        let mut c = SimConfig::paper();
+        c.physics.control_period_s = 0.0505;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("control_period_s"), "{e}");
+    }
+}

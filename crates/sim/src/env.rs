@@ -1,0 +1,354 @@
+//! One simulated assembly episode: reset from a snapshot, step the compliance-controlled robot.
+//!
+//! Which body carries the initial error: the robot's *commanded* pose. The pegs start aligned,
+//! `init.initial_depth_mm` inside the holes, because a 0.2 mm lateral error cannot exist for a
+//! peg inside a hole with 0.05 mm clearance; the erroneous command pre-loads the coupling and the
+//! pegs are pushed against the walls, so "the actual pose of the robot is not the same as the set
+//! value" (paper IV-C) and contact forces are detectable from the first observation.
+//!
+//! Within a control step the commanded pose is interpolated linearly (slerp for rotation) over
+//! the physics substeps: the robot moves at constant velocity, as the planner intends, instead of
+//! jumping. The step ends early when the peg group reaches the target depth (a guarded move stops
+//! on arrival), so the success sample is an arrival, not an impact into the hole floor.
+
+use crate::config::SimConfig;
+use crate::error::SimError;
+use crate::rng::SplitMix64;
+use crate::scene::{self, M_PER_MM, SceneInfo};
+use crate::sensor;
+use pead_controller::{
+    EpisodeStats, Outcome, Vec6, clamp_action, compliance_correction, compliance_gains,
+    dense_reward, judge_step, planner_output, sparse_reward,
+};
+use rapier3d_f64::prelude::*;
+
+/// The 12-D state of eq. 1: commanded robot pose relative to the hole frame (x, y, z in mm;
+/// rotation vector in rad; z = −commanded insertion depth) then the tared wrench (N, N·m).
+pub type Observation = [f64; 12];
+
+/// Diagnostics of one control step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepInfo {
+    /// Insertion depth of the peg group (sensor point), mm.
+    pub depth_mm: f64,
+    /// The episode ended in success this step.
+    pub success: bool,
+    /// The episode ended in overload this step.
+    pub overload: bool,
+    /// Largest ‖F‖ seen at control samples so far this episode, N.
+    pub peak_force_n: f64,
+    /// Largest ‖M‖ seen at control samples so far this episode, N·m.
+    pub peak_moment_nm: f64,
+    /// Deepest peg/block penetration so far this episode (reset approach included), µm.
+    pub max_penetration_um: f64,
+    /// Control steps taken this episode.
+    pub steps: u32,
+}
+
+/// Result of one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepResult {
+    /// Next state (eq. 1).
+    pub obs: Observation,
+    /// Reward r = r_d + r_s (eq. 8).
+    pub reward: f64,
+    /// Success or overload ended the episode.
+    pub terminated: bool,
+    /// The step limit ended the episode.
+    pub truncated: bool,
+    /// Diagnostics.
+    pub info: StepInfo,
+}
+
+/// Rapier state that a reset restores (all sets are `Clone`; the pipeline is only a workspace).
+#[derive(Clone)]
+struct Snapshot {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    broad_phase: BroadPhaseBvh,
+    narrow_phase: NarrowPhase,
+    islands: IslandManager,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+}
+
+impl Snapshot {
+    fn take(w: &PhysicsWorld) -> Self {
+        Self {
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            islands: w.islands.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+        }
+    }
+
+    fn restore(&self, w: &mut PhysicsWorld) {
+        w.bodies.clone_from(&self.bodies);
+        w.colliders.clone_from(&self.colliders);
+        w.broad_phase.clone_from(&self.broad_phase);
+        w.narrow_phase.clone_from(&self.narrow_phase);
+        w.islands.clone_from(&self.islands);
+        w.impulse_joints.clone_from(&self.impulse_joints);
+        w.multibody_joints.clone_from(&self.multibody_joints);
+    }
+}
+
+/// Physics steps run once after building, so the snapshot holds a settled world
+/// (gravity sag of the coupling, ~7 µm, already taken up).
+const SETTLE_STEPS: usize = 100;
+
+/// One assembly environment.
+pub struct AssemblyEnv {
+    config: SimConfig,
+    world: PhysicsWorld,
+    info: SceneInfo,
+    snapshot: Snapshot,
+    /// Pose of the sensor point with the pegs aligned and their tips at the block top.
+    hole_frame: Pose,
+    cmd: Pose,
+    wrench: Vec6,
+    stats: EpisodeStats,
+    depth_mm: f64,
+    max_pen_m: f64,
+    done: bool,
+    error: Vec6,
+}
+
+impl AssemblyEnv {
+    /// Validates the config, builds and settles the world, and takes the reset snapshot.
+    pub fn new(config: SimConfig) -> Result<Self, SimError> {
+        config.validate()?;
+        let (mut world, info) = scene::build(&config);
+        for _ in 0..SETTLE_STEPS {
+            world.step();
+        }
+        let snapshot = Snapshot::take(&world);
+        let hole_frame = scene::aligned_pose(&config.geometry, 0.0);
+        let cmd = *world.bodies[info.ee].position();
+        let mut env = Self {
+            config,
+            world,
+            info,
+            snapshot,
+            hole_frame,
+            cmd,
+            wrench: [0.0; 6],
+            stats: EpisodeStats::default(),
+            depth_mm: 0.0,
+            max_pen_m: 0.0,
+            done: true,
+            error: [0.0; 6],
+        };
+        env.reset_with_error(&[0.0; 6]);
+        env.done = true;
+        Ok(env)
+    }
+
+    /// Samples the initial pose error uniformly in ±`init` ranges from `seed` and resets.
+    pub fn reset(&mut self, seed: u64) -> Observation {
+        let mut rng = SplitMix64::new(seed);
+        let (p, r) = (self.config.init.position_error_mm, self.config.init.rotation_error_rad);
+        let err: Vec6 = std::array::from_fn(|i| rng.symmetric() * if i < 3 { p } else { r });
+        self.reset_with_error(&err)
+    }
+
+    /// Resets with a given commanded-pose error [x, y, z (mm), rx, ry, rz (rad, rotation vector)].
+    pub fn reset_with_error(&mut self, error: &Vec6) -> Observation {
+        self.snapshot.restore(&mut self.world);
+        let start = *self.world.bodies[self.info.ee].position();
+        let offset = Pose::from_parts(
+            Vector::new(error[0], error[1], error[2]) * M_PER_MM,
+            Rotation::from_scaled_axis(Vector::new(error[3], error[4], error[5])),
+        );
+        // The error is applied about the sensor point, in the hole frame's axes.
+        let cmd = Pose::from_parts(
+            start.translation + offset.translation,
+            offset.rotation * start.rotation,
+        );
+        // The robot moves to the erroneous pose at constant speed, then the first observation is
+        // a real sensor sample of the pre-loaded coupling.
+        let n = (self.config.init.approach_s / self.config.physics.dt_s).round().max(1.0) as usize;
+        self.max_pen_m = 0.0;
+        for i in 1..=n {
+            let pose = start.lerp(&cmd, i as f64 / n as f64);
+            self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
+            self.world.step();
+            self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
+        }
+        self.cmd = cmd;
+        self.wrench = sensor::tared_wrench(&self.world, &self.info);
+        self.stats = EpisodeStats::default();
+        self.depth_mm = self.peg_depth_mm();
+        self.done = false;
+        self.error = *error;
+        self.observation()
+    }
+
+    /// Advances one control step with the 6-D correction factors `action` (eq. 2), clipped to
+    /// [lb, ub]. Errors on non-finite actions and on stepping a finished episode.
+    pub fn step(&mut self, action: &Vec6) -> Result<StepResult, SimError> {
+        if self.done {
+            return Err(SimError::EpisodeOver);
+        }
+        if let Some((index, &value)) = action.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SimError::NonFiniteAction { index, value });
+        }
+        let c = &self.config.compliance;
+        let a = clamp_action(action, c.action_lb, c.action_ub);
+        let gains = compliance_gains(&c.k_hat, &a);
+        let pc = compliance_correction(&gains, &c.direction, &self.wrench, &c.f_ref);
+        let pp = planner_output(&self.config.planner);
+
+        let prev = self.cmd;
+        // Compliance correction in the tool frame (it acts on sensor-frame wrenches); the
+        // planner moves along the hole frame's −z.
+        let lin_tool = Vector::new(pc[0], pc[1], pc[2]) * M_PER_MM;
+        let lin_plan = Vector::new(pp[0], pp[1], pp[2]) * M_PER_MM;
+        let rot_tool = Rotation::from_scaled_axis(Vector::new(pc[3], pc[4], pc[5]));
+        let target = Pose::from_parts(
+            prev.translation + prev.rotation * lin_tool + lin_plan,
+            prev.rotation * rot_tool,
+        );
+
+        let n = self.config.physics.substeps_per_control();
+        let goal_mm =
+            self.config.planner.target_depth_mm - self.config.episode.success_tolerance_mm;
+        let mut reached = prev;
+        for i in 1..=n {
+            let pose = prev.lerp(&target, i as f64 / n as f64);
+            self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
+            self.world.step();
+            reached = pose;
+            self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
+            if self.peg_depth_mm() >= goal_mm {
+                break;
+            }
+        }
+        self.cmd = reached;
+        self.depth_mm = self.peg_depth_mm();
+        self.wrench = sensor::tared_wrench(&self.world, &self.info);
+        self.check_finite()?;
+
+        let dz_mm = (reached.translation.z - prev.translation.z) / M_PER_MM;
+        let steps_taken = self.stats.steps + 1;
+        let outcome = judge_step(
+            &self.config.episode,
+            &self.config.planner,
+            self.depth_mm,
+            &self.wrench,
+            steps_taken,
+        );
+        let reward = dense_reward(&self.config.reward, dz_mm, &self.wrench)
+            + sparse_reward(&self.config.reward, outcome);
+        self.stats.record(&self.wrench, reward);
+        self.done = outcome != Outcome::Running;
+        Ok(StepResult {
+            obs: self.observation(),
+            reward,
+            terminated: outcome.terminated(),
+            truncated: outcome.truncated(),
+            info: StepInfo {
+                depth_mm: self.depth_mm,
+                success: outcome == Outcome::Success,
+                overload: outcome == Outcome::Overload,
+                peak_force_n: self.stats.peak_force_n,
+                peak_moment_nm: self.stats.peak_moment_nm,
+                max_penetration_um: self.max_pen_m * 1e6,
+                steps: self.stats.steps,
+            },
+        })
+    }
+
+    /// The current state (eq. 1).
+    pub fn observation(&self) -> Observation {
+        let rel = self.hole_frame.inv_mul(&self.cmd);
+        let t = rel.translation / M_PER_MM;
+        let r = rel.rotation.to_scaled_axis();
+        let w = self.wrench;
+        [t.x, t.y, t.z, r.x, r.y, r.z, w[0], w[1], w[2], w[3], w[4], w[5]]
+    }
+
+    /// Insertion depth of the peg group's sensor point below its tips-at-top pose, mm.
+    pub fn peg_depth_mm(&self) -> f64 {
+        let z = self.world.bodies[self.info.pegs].translation().z;
+        (self.hole_frame.translation.z - z) / M_PER_MM
+    }
+
+    /// Deepest current peg/block overlap, m (from the narrow phase's contact distances).
+    pub fn max_penetration_m(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        for pair in self.world.narrow_phase.contact_pairs() {
+            for m in pair.manifolds() {
+                for p in &m.points {
+                    worst = worst.max(-p.dist);
+                }
+            }
+        }
+        worst
+    }
+
+    fn check_finite(&self) -> Result<(), SimError> {
+        let pegs = &self.world.bodies[self.info.pegs];
+        let what = if !pegs.position().is_finite() {
+            Some("peg pose")
+        } else if !pegs.linvel().is_finite() || !pegs.angvel().is_finite() {
+            Some("peg velocity")
+        } else if self.wrench.iter().any(|v| !v.is_finite()) {
+            Some("sensor wrench")
+        } else {
+            None
+        };
+        match what {
+            Some(w) => Err(SimError::Diverged { step: self.stats.steps + 1, what: w.into() }),
+            None => Ok(()),
+        }
+    }
+
+    /// Episode statistics so far.
+    pub fn stats(&self) -> &EpisodeStats {
+        &self.stats
+    }
+
+    /// The last tared sensor wrench, N and N·m.
+    pub fn wrench(&self) -> Vec6 {
+        self.wrench
+    }
+
+    /// The commanded-pose error the current episode started with.
+    pub fn initial_error(&self) -> Vec6 {
+        self.error
+    }
+
+    /// Whether the current episode has ended.
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// The configuration this env was built with.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// Read access to the Rapier world (diagnostics and tests).
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// Mutable access to the Rapier world (physics tests drive it directly).
+    pub fn world_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.world
+    }
+
+    /// Handles and constants of the scene.
+    pub fn scene(&self) -> &SceneInfo {
+        &self.info
+    }
+
+    /// Pose of the sensor point with the pegs aligned and their tips at the block's top face.
+    pub fn hole_frame(&self) -> Pose {
+        self.hole_frame
+    }
+}

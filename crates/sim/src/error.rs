@@ -1,0 +1,54 @@
+//! Typed simulator errors: bad input is reported with the field or index it concerns.
+
+use pead_controller::{ConfigError, MappingError};
+
+/// Everything that can go wrong driving the simulator.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The configuration failed validation; the message names the field.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An action mapping was malformed.
+    #[error(transparent)]
+    Mapping(#[from] MappingError),
+    /// An action component was NaN or infinite.
+    #[error("action[{index}] is {value}: actions must be finite")]
+    NonFiniteAction {
+        /// Component index (0..6).
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+    /// A batch had the wrong number of values.
+    #[error("{what}: expected {expected} values, got {got}")]
+    Shape {
+        /// Which input.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        got: usize,
+    },
+    /// `step` was called after the episode terminated or truncated.
+    #[error("the episode has ended: call reset() before step()")]
+    EpisodeOver,
+    /// The physics produced a non-finite state (should never happen: it is a bug to report).
+    #[error("simulation diverged at step {step}: {what}")]
+    Diverged {
+        /// Control step at which it happened.
+        step: u32,
+        /// What became non-finite.
+        what: String,
+    },
+    /// An error in one environment of a batch.
+    #[error("env {env}: {source}")]
+    InEnv {
+        /// Index of the environment in the batch.
+        env: usize,
+        /// The underlying error.
+        source: Box<SimError>,
+    },
+    /// A thread pool could not be built.
+    #[error("thread pool: {0}")]
+    ThreadPool(String),
+}

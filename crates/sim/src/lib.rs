@@ -1,0 +1,19 @@
+//! pead-sim: a Rapier simulator of the paper's three-peg asymmetric assembly task.
+//!
+//! A position-driven robot (kinematic end effector) holds a dynamic peg group through a six-axis
+//! spring-damper that stands for robot + F/T-sensor stiffness, and inserts it into a fixed block
+//! under the compliance law of `pead-controller`. Units: mm, rad, N, N·m at the API; SI inside
+//! Rapier. `docs/physics.md` documents frames, signs and every contact parameter.
+
+pub mod config;
+pub mod env;
+pub mod error;
+pub mod rng;
+pub mod scene;
+pub mod sensor;
+pub mod vec;
+
+pub use config::{GeometryConfig, InitConfig, PhysicsConfig, SimConfig};
+pub use env::{AssemblyEnv, Observation, StepInfo, StepResult};
+pub use error::SimError;
+pub use vec::VecSim;

@@ -1,0 +1,308 @@
+//! Builds the Rapier world: fixed hole block, dynamic peg group, kinematic end effector and the
+//! six-axis spring-damper coupling that stands for robot + F/T sensor stiffness.
+//!
+//! Frames: world z is up, the block's top face is z = 0 and the world origin sits on it, at the
+//! centre of the layout's bounding box. The sensor point is the origin of both the end-effector
+//! frame and the peg-group body frame: the holder plane (peg roots), above that same centre.
+//! Rapier runs in SI metres; this module converts from the config's millimetres.
+
+use crate::config::{GeometryConfig, PhysicsConfig, SimConfig};
+use rapier3d_f64::prelude::*;
+
+/// Metres per millimetre.
+pub const M_PER_MM: f64 = 1e-3;
+
+/// Factor between the physical angular coupling stiffness and the value given to Rapier's
+/// angular motors (see `build`).
+pub const ANGULAR_MOTOR_SCALE: f64 = 2.0;
+
+/// Handles and constants of a built scene.
+#[derive(Debug, Clone)]
+pub struct SceneInfo {
+    /// The kinematic end effector (robot flange + sensor), carrying no collider.
+    pub ee: RigidBodyHandle,
+    /// The dynamic peg group.
+    pub pegs: RigidBodyHandle,
+    /// The fixed hole block.
+    pub block: RigidBodyHandle,
+    /// The coupling joint between `ee` (body 1) and `pegs` (body 2).
+    pub joint: ImpulseJointHandle,
+    /// Peg group mass, kg.
+    pub mass_kg: f64,
+    /// Peg group centre of mass in the body (sensor) frame, m.
+    pub local_com_m: Vector,
+    /// Hole-axis positions (x, y) in the world frame, mm.
+    pub hole_centres_mm: Vec<[f64; 2]>,
+    /// Number of cuboid colliders in the block.
+    pub block_colliders: usize,
+}
+
+/// The pose of the sensor point when the pegs are aligned with the holes at `depth_mm`.
+pub fn aligned_pose(geometry: &GeometryConfig, depth_mm: f64) -> Pose {
+    Pose::from_translation(Vector::new(
+        0.0,
+        0.0,
+        (geometry.peg_length_mm - depth_mm) * M_PER_MM,
+    ))
+}
+
+/// Layout bounding-box centre, mm: the world origin in x and y.
+fn layout_centre_mm(g: &GeometryConfig) -> [f64; 2] {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &g.peg_positions_mm {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
+}
+
+/// Rapier integration parameters for tight-clearance contact (evidence in `docs/physics.md`).
+pub fn integration_parameters(p: &PhysicsConfig) -> IntegrationParameters {
+    let length_unit = 0.01;
+    let mut ip = IntegrationParameters {
+        dt: p.dt_s,
+        num_solver_iterations: p.solver_iterations,
+        length_unit,
+        contact_softness: SpringCoefficients::new(p.contact_frequency_hz, p.contact_damping_ratio),
+        static_contact_softness: SpringCoefficients::new(
+            p.contact_frequency_hz,
+            p.contact_damping_ratio,
+        ),
+        // Recycling keeps stale contact points up to 0.05·length_unit: more than the clearance.
+        contact_recycling: false,
+        friction_model: FrictionModel::Coulomb,
+        ..IntegrationParameters::default()
+    };
+    ip.normalized_prediction_distance = p.prediction_distance_mm * M_PER_MM / length_unit;
+    ip.normalized_allowed_linear_error = p.allowed_linear_error_mm * M_PER_MM / length_unit;
+    ip
+}
+
+/// Splits the block (top layer with square holes, plus a floor slab) into few cuboids.
+///
+/// Grid cells between hole edges, merged into x-strips. Every hole wall is one face of one
+/// cuboid, so no seam crosses a surface a peg slides along (seams give ghost contacts).
+/// Returns (centre, half-extents) pairs in mm.
+fn block_cuboids_mm(g: &GeometryConfig, holes: &[[f64; 2]]) -> Vec<([f64; 3], [f64; 3])> {
+    let h = g.hole_side_mm / 2.0;
+    let m = g.block_margin_mm;
+    let mut xs = vec![];
+    let mut ys = vec![];
+    for c in holes {
+        xs.extend([c[0] - h, c[0] + h]);
+        ys.extend([c[1] - h, c[1] + h]);
+    }
+    let (x0, x1) = (
+        xs.iter().cloned().fold(f64::INFINITY, f64::min) - m,
+        xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + m,
+    );
+    let (y0, y1) = (
+        ys.iter().cloned().fold(f64::INFINITY, f64::min) - m,
+        ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + m,
+    );
+    xs.extend([x0, x1]);
+    ys.extend([y0, y1]);
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    }
+    let in_hole = |x: f64, y: f64| holes.iter().any(|c| (x - c[0]).abs() < h && (y - c[1]).abs() < h);
+    let d = g.hole_depth_mm;
+    let mut out = vec![];
+    for yw in ys.windows(2) {
+        let yc = (yw[0] + yw[1]) / 2.0;
+        let mut start: Option<f64> = None;
+        for xw in xs.windows(2) {
+            let solid = !in_hole((xw[0] + xw[1]) / 2.0, yc);
+            match (solid, start) {
+                (true, None) => start = Some(xw[0]),
+                (false, Some(s)) => {
+                    out.push(strip(s, xw[0], yw[0], yw[1], d));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            out.push(strip(s, x1, yw[0], yw[1], d));
+        }
+    }
+    let t = g.floor_thickness_mm;
+    out.push((
+        [(x0 + x1) / 2.0, (y0 + y1) / 2.0, -d - t / 2.0],
+        [(x1 - x0) / 2.0, (y1 - y0) / 2.0, t / 2.0],
+    ));
+    out
+}
+
+fn strip(xa: f64, xb: f64, ya: f64, yb: f64, depth: f64) -> ([f64; 3], [f64; 3]) {
+    (
+        [(xa + xb) / 2.0, (ya + yb) / 2.0, -depth / 2.0],
+        [(xb - xa) / 2.0, (yb - ya) / 2.0, depth / 2.0],
+    )
+}
+
+fn v3_mm(a: [f64; 3]) -> Vector {
+    Vector::new(a[0] * M_PER_MM, a[1] * M_PER_MM, a[2] * M_PER_MM)
+}
+
+/// Inertia of the peg cuboids about the sensor point along body axes, kg·m² (diagonal only:
+/// enough to size the coupling damping).
+fn inertia_about_sensor(g: &GeometryConfig, pegs_local_mm: &[[f64; 2]], mass_each: f64) -> [f64; 3] {
+    let (a, l) = (g.peg_side_mm * M_PER_MM, g.peg_length_mm * M_PER_MM);
+    let mut i = [0.0; 3];
+    for p in pegs_local_mm {
+        let (x, y, z) = (p[0] * M_PER_MM, p[1] * M_PER_MM, -l / 2.0);
+        i[0] += mass_each * ((a * a + l * l) / 12.0 + y * y + z * z);
+        i[1] += mass_each * ((a * a + l * l) / 12.0 + x * x + z * z);
+        i[2] += mass_each * ((a * a + a * a) / 12.0 + x * x + y * y);
+    }
+    i
+}
+
+/// Builds the world with the pegs aligned at `init.initial_depth_mm`, at rest.
+pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
+    let g = &config.geometry;
+    let p = &config.physics;
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -p.gravity_m_s2);
+    world.integration_parameters = integration_parameters(p);
+
+    let centre = layout_centre_mm(g);
+    let holes: Vec<[f64; 2]> = g
+        .peg_positions_mm
+        .iter()
+        .map(|q| [q[0] - centre[0], q[1] - centre[1]])
+        .collect();
+
+    let block = world.insert_body(RigidBodyBuilder::fixed());
+    let cuboids = block_cuboids_mm(g, &holes);
+    for (c, he) in &cuboids {
+        let col = ColliderBuilder::cuboid(he[0] * M_PER_MM, he[1] * M_PER_MM, he[2] * M_PER_MM)
+            .translation(v3_mm(*c))
+            .friction(p.friction)
+            .friction_combine_rule(CoefficientCombineRule::Min);
+        world.insert_collider(col, Some(block));
+    }
+
+    let start = aligned_pose(g, config.init.initial_depth_mm);
+    let pegs = world.insert_body(
+        RigidBodyBuilder::dynamic()
+            .pose(start)
+            // Kinematic bodies do not wake joint-attached bodies (rapier #287).
+            .can_sleep(false),
+    );
+    let hs = g.peg_side_mm / 2.0;
+    let peg_volume_m3 = (g.peg_side_mm * g.peg_side_mm * g.peg_length_mm) * 1e-9;
+    let mass_each = peg_volume_m3 * g.peg_density_kg_m3;
+    for q in &holes {
+        let col = ColliderBuilder::cuboid(hs * M_PER_MM, hs * M_PER_MM, g.peg_length_mm / 2.0 * M_PER_MM)
+            .translation(v3_mm([q[0], q[1], -g.peg_length_mm / 2.0]))
+            .density(g.peg_density_kg_m3)
+            .friction(p.friction)
+            .friction_combine_rule(CoefficientCombineRule::Min);
+        world.insert_collider(col, Some(pegs));
+    }
+    if g.holder_mass_kg > 0.0 {
+        // A small plate-like inertia so the lumped mass cannot spin freely.
+        let r = 0.02_f64;
+        let inertia = g.holder_mass_kg * r * r / 6.0;
+        world.bodies[pegs].set_additional_mass_properties(
+            MassProperties::new(Vector::ZERO, g.holder_mass_kg, Vector::splat(inertia)),
+            true,
+        );
+    }
+    world.bodies[pegs].recompute_mass_properties_from_colliders(&world.colliders);
+    let mass_kg = world.bodies[pegs].mass();
+    let local_com_m = world.bodies[pegs].local_center_of_mass();
+
+    let ee = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(start));
+
+    let k_lin = p.coupling_linear_stiffness_n_per_m;
+    let k_ang = p.coupling_angular_stiffness_nm_per_rad;
+    let c_lin = 2.0 * p.coupling_damping_ratio * (k_lin * mass_kg).sqrt();
+    let mut inertia = inertia_about_sensor(g, &holes, mass_each);
+    for v in &mut inertia {
+        *v += g.holder_mass_kg * 0.02 * 0.02 / 6.0;
+    }
+    let mut joint = GenericJointBuilder::new(JointAxesMask::empty())
+        .local_frame1(Pose::IDENTITY)
+        .local_frame2(Pose::IDENTITY)
+        .contacts_enabled(false);
+    let axes = [
+        JointAxis::LinX,
+        JointAxis::LinY,
+        JointAxis::LinZ,
+        JointAxis::AngX,
+        JointAxis::AngY,
+        JointAxis::AngZ,
+    ];
+    for (i, axis) in axes.into_iter().enumerate() {
+        let (k, c) = if i < 3 {
+            (k_lin, c_lin)
+        } else {
+            // Rapier's angular joint rows use the quaternion's imaginary part as the error
+            // coordinate (≈ θ/2, Jacobian ≈ ½): an angular motor of stiffness k is measured as
+            // k/2 N·m/rad. Doubling gives the configured physical stiffness (pinned by
+            // `coupling_stiffness_matches_config` in tests/sensor.rs).
+            let c_ang = 2.0 * p.coupling_damping_ratio * (k_ang * inertia[i - 3]).sqrt();
+            (ANGULAR_MOTOR_SCALE * k_ang, ANGULAR_MOTOR_SCALE * c_ang)
+        };
+        // Force-based: stiffness in N/m and N·m/rad, independent of the held mass.
+        joint = joint
+            .motor_model(axis, MotorModel::ForceBased)
+            .motor_position(axis, 0.0, k, c);
+    }
+    let joint = world.insert_impulse_joint(ee, pegs, joint.build());
+
+    let info = SceneInfo {
+        ee,
+        pegs,
+        block,
+        joint,
+        mass_kg,
+        local_com_m,
+        hole_centres_mm: holes,
+        block_colliders: cuboids.len(),
+    };
+    (world, info)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn block_has_three_holes_and_a_floor() {
+        let g = GeometryConfig::default();
+        let holes = vec![[-25.0, -20.0], [25.0, -20.0], [-25.0, 20.0]];
+        let boxes = block_cuboids_mm(&g, &holes);
+        // Points at hole centres are free; a point between holes is solid.
+        let solid = |x: f64, y: f64, z: f64| {
+            boxes.iter().any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
+        };
+        for h in &holes {
+            assert!(!solid(h[0], h[1], -15.0));
+            assert!(!solid(h[0] + 4.9, h[1] - 4.9, -29.9));
+            assert!(solid(h[0], h[1], -30.5), "floor under hole");
+            assert!(solid(h[0] + 5.1, h[1], -15.0), "wall beside hole");
+        }
+        assert!(solid(25.0, 20.0, -15.0), "the missing fourth corner is solid");
+        assert!(solid(0.0, 0.0, -1.0));
+        // Volume of the block equals the bounding box minus the three holes.
+        let vol: f64 = boxes.iter().map(|(_, h)| 8.0 * h[0] * h[1] * h[2]).sum();
+        let expected = 90.0 * 80.0 * 40.0 - 3.0 * 10.0 * 10.0 * 30.0;
+        assert!((vol - expected).abs() < 1e-6, "{vol} vs {expected}");
+    }
+
+    #[test]
+    fn scene_mass_matches_three_steel_pegs() {
+        let (world, info) = build(&SimConfig::paper());
+        let expected = 3.0 * 9.9 * 9.9 * 30.0 * 1e-9 * 7850.0;
+        assert!((info.mass_kg - expected).abs() < 1e-9 * expected.max(1.0));
+        assert!(world.bodies[info.pegs].is_dynamic());
+        assert!(world.bodies[info.ee].is_kinematic());
+    }
+}

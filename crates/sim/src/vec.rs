@@ -1,0 +1,100 @@
+//! `VecSim`: N independent worlds stepped on a rayon pool. Each world only ever touches its own
+//! state, so results are bitwise identical whatever the thread count.
+
+use crate::config::SimConfig;
+use crate::env::{AssemblyEnv, Observation, StepResult};
+use crate::error::SimError;
+use pead_controller::Vec6;
+use rayon::prelude::*;
+
+/// A batch of environments sharing one configuration.
+pub struct VecSim {
+    envs: Vec<AssemblyEnv>,
+    pool: rayon::ThreadPool,
+}
+
+impl VecSim {
+    /// Builds `num_envs` environments and a pool of `threads` worker threads (≥ 1).
+    pub fn new(config: SimConfig, num_envs: usize, threads: usize) -> Result<Self, SimError> {
+        if num_envs == 0 {
+            return Err(SimError::Shape { what: "num_envs", expected: 1, got: 0 });
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build()
+            .map_err(|e| SimError::ThreadPool(e.to_string()))?;
+        config.validate()?;
+        let envs = pool.install(|| {
+            (0..num_envs)
+                .into_par_iter()
+                .map(|_| AssemblyEnv::new(config.clone()))
+                .collect::<Result<Vec<_>, _>>()
+        })?;
+        Ok(Self { envs, pool })
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Always false: a `VecSim` holds at least one environment.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// Worker threads in the pool.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Resets env i with `seeds[i]`.
+    pub fn reset(&mut self, seeds: &[u64]) -> Result<Vec<Observation>, SimError> {
+        self.check_len("seeds", seeds.len())?;
+        let envs = &mut self.envs;
+        Ok(self.pool.install(|| {
+            envs.par_iter_mut().zip(seeds).map(|(e, &s)| e.reset(s)).collect()
+        }))
+    }
+
+    /// Resets only env `i`.
+    pub fn reset_one(&mut self, i: usize, seed: u64) -> Result<Observation, SimError> {
+        self.check_index(i)?;
+        Ok(self.envs[i].reset(seed))
+    }
+
+    /// Steps every env with its action; the first failing env is named in the error.
+    pub fn step(&mut self, actions: &[Vec6]) -> Result<Vec<StepResult>, SimError> {
+        self.check_len("actions", actions.len())?;
+        let envs = &mut self.envs;
+        let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
+            envs.par_iter_mut().zip(actions).map(|(e, a)| e.step(a)).collect()
+        });
+        results
+            .into_iter()
+            .enumerate()
+            .map(|(env, r)| r.map_err(|e| SimError::InEnv { env, source: Box::new(e) }))
+            .collect()
+    }
+
+    /// The environments (read-only).
+    pub fn envs(&self) -> &[AssemblyEnv] {
+        &self.envs
+    }
+
+    fn check_len(&self, what: &'static str, got: usize) -> Result<(), SimError> {
+        if got == self.envs.len() {
+            Ok(())
+        } else {
+            Err(SimError::Shape { what, expected: self.envs.len(), got })
+        }
+    }
+
+    fn check_index(&self, i: usize) -> Result<(), SimError> {
+        if i < self.envs.len() {
+            Ok(())
+        } else {
+            Err(SimError::Shape { what: "env index", expected: self.envs.len(), got: i })
+        }
+    }
+}
