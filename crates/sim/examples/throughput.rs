@@ -71,7 +71,14 @@ fn episodes(config: &SimConfig, envs: usize, threads: usize, episodes: usize) ->
 
 fn main() {
     let preset = arg("--preset", "paper");
-    let config = SimConfig::preset(&preset).expect("preset is paper or hard");
+    let mut config = SimConfig::preset(&preset).expect("preset is paper or hard");
+    // Parameter sweeps for docs/physics.md: PEAD_DT_S, PEAD_ITERS, PEAD_PRED_MM, PEAD_FREQ_HZ.
+    let env_f64 = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("number"));
+    if let Some(v) = env_f64("PEAD_DT_S") { config.physics.dt_s = v; }
+    if let Some(v) = env_f64("PEAD_ITERS") { config.physics.solver_iterations = v as usize; }
+    if let Some(v) = env_f64("PEAD_PRED_MM") { config.physics.prediction_distance_mm = v; }
+    if let Some(v) = env_f64("PEAD_FREQ_HZ") { config.physics.contact_frequency_hz = v; }
+    config.validate().expect("valid overrides");
     let envs: usize = arg("--envs", "8").parse().expect("--envs is an integer");
     let eps: usize = arg("--episodes", "4").parse().expect("--episodes is an integer");
 

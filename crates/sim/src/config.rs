@@ -83,7 +83,7 @@ impl Default for PhysicsConfig {
             friction: 0.3,
             contact_frequency_hz: 4000.0,
             contact_damping_ratio: 1.0,
-            prediction_distance_mm: 0.05,
+            prediction_distance_mm: 0.02,
             allowed_linear_error_mm: 0.001,
             coupling_linear_stiffness_n_per_m: 1e5,
             coupling_angular_stiffness_nm_per_rad: 400.0,
@@ -150,10 +150,13 @@ impl SimConfig {
         Self::default()
     }
 
-    /// A harder task: see `docs/physics.md` ("hard preset") for the physical reasoning.
+    /// A harder task: dry steel (μ 0.5), twice the paper's initial error and a rotationally
+    /// stiffer robot + sensor (550 N·m/rad) for which the fixed K̂ overshoots in rotation. See
+    /// `docs/physics_eval.md` ("hard preset") for the physical reasoning and the evaluation.
     pub fn hard() -> Self {
         let mut c = Self::default();
         c.physics.friction = 0.5;
+        c.physics.coupling_angular_stiffness_nm_per_rad = 550.0;
         c.init.position_error_mm = 0.4;
         c.init.rotation_error_rad = 1.0f64.to_radians();
         c

@@ -1,0 +1,63 @@
+//! Same seed and actions give bitwise-equal trajectories: fresh env vs reused env, and a
+//! `VecSim` on 1 vs 2 threads.
+
+use pead_sim::{AssemblyEnv, SimConfig, VecSim};
+
+fn actions(step: u32, env: usize) -> [f64; 6] {
+    std::array::from_fn(|i| (((step as usize * 7 + env * 3 + i) % 17) as f64 / 8.0 - 1.0) * 0.8)
+}
+
+fn trajectory(e: &mut AssemblyEnv, seed: u64) -> Vec<u64> {
+    let mut bits: Vec<u64> = e.reset(seed).iter().map(|v| v.to_bits()).collect();
+    for t in 0..30 {
+        let r = e.step(&actions(t, 0)).expect("finite");
+        bits.extend(r.obs.iter().map(|v| v.to_bits()));
+        bits.push(r.reward.to_bits());
+        if r.terminated || r.truncated {
+            break;
+        }
+    }
+    bits
+}
+
+#[test]
+fn fresh_and_reused_envs_give_bitwise_equal_trajectories() {
+    let mut fresh = AssemblyEnv::new(SimConfig::paper()).unwrap();
+    let a = trajectory(&mut fresh, 42);
+    let mut reused = AssemblyEnv::new(SimConfig::paper()).unwrap();
+    trajectory(&mut reused, 7);
+    let b = trajectory(&mut reused, 42);
+    assert_eq!(a, b);
+    assert_ne!(a, trajectory(&mut reused, 43), "different seeds must differ");
+}
+
+fn batch(threads: usize) -> Vec<u64> {
+    let n = 4;
+    let mut sim = VecSim::new(SimConfig::paper(), n, threads).unwrap();
+    let seeds: Vec<u64> = (100..100 + n as u64).collect();
+    let mut bits: Vec<u64> =
+        sim.reset(&seeds).unwrap().iter().flatten().map(|v| v.to_bits()).collect();
+    for t in 0..20 {
+        let acts: Vec<[f64; 6]> = (0..n).map(|i| actions(t, i)).collect();
+        for r in sim.step(&acts).unwrap() {
+            bits.extend(r.obs.iter().map(|v| v.to_bits()));
+            bits.push(r.reward.to_bits());
+        }
+    }
+    bits
+}
+
+#[test]
+fn vecsim_is_bitwise_identical_on_one_and_two_threads() {
+    assert_eq!(batch(1), batch(2));
+}
+
+#[test]
+fn vecsim_reports_bad_actions_with_the_env_index() {
+    let mut sim = VecSim::new(SimConfig::paper(), 2, 1).unwrap();
+    sim.reset(&[0, 1]).unwrap();
+    let err = sim.step(&[[0.0; 6], [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]]).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("env 1") && msg.contains("action[1]"), "{msg}");
+    assert!(sim.step(&[[0.0; 6]]).unwrap_err().to_string().contains("expected 2"));
+}

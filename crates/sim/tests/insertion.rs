@@ -1,0 +1,70 @@
+//! Episodes under the fixed-gain compliance controller: aligned pegs slide in freely, every
+//! sign corner of the paper's initial error stays finite and bounded, and the compliance law
+//! relieves the lateral force it starts with.
+
+mod common;
+use pead_sim::{AssemblyEnv, SimConfig};
+
+#[test]
+fn zero_error_insertion_slides_to_full_depth_with_under_1n() {
+    let mut e = common::env(SimConfig::paper());
+    e.reset_with_error(&[0.0; 6]);
+    loop {
+        let r = e.step(&[0.0; 6]).expect("finite action");
+        let f = common::norm3(&r.obs[6..9]);
+        if !r.terminated {
+            assert!(f < 1.0, "step {}: |F| = {f} N before bottoming", r.info.steps);
+        }
+        assert!(r.info.max_penetration_um <= 10.0);
+        if r.terminated || r.truncated {
+            assert!(r.info.success, "{r:?}");
+            assert!(r.info.depth_mm >= 29.9, "depth {}", r.info.depth_mm);
+            break;
+        }
+    }
+}
+
+fn run(e: &mut AssemblyEnv, err: &[f64; 6]) -> (Vec<[f64; 12]>, bool) {
+    let mut obs = vec![e.reset_with_error(err)];
+    loop {
+        let r = e.step(&[0.0; 6]).expect("no divergence");
+        assert!(r.info.max_penetration_um <= 10.0, "error {err:?}: {} µm", r.info.max_penetration_um);
+        obs.push(r.obs);
+        if r.terminated || r.truncated {
+            return (obs, r.info.success);
+        }
+    }
+}
+
+#[test]
+fn all_64_error_corners_stay_finite_bounded_and_relieve_lateral_force() {
+    let mut e = common::env(SimConfig::paper());
+    let (p, r) = (0.2, 0.5f64.to_radians());
+    let mut successes = 0;
+    let mut preloaded = 0;
+    for corner in 0..64u32 {
+        let err: [f64; 6] = std::array::from_fn(|i| {
+            let s = if corner >> i & 1 == 1 { 1.0 } else { -1.0 };
+            s * if i < 3 { p } else { r }
+        });
+        let (obs, success) = run(&mut e, &err);
+        successes += success as usize;
+        for o in &obs {
+            assert!(o.iter().all(|v| v.is_finite()), "corner {corner}: {o:?}");
+            assert!(common::norm3(&o[6..9]) < 200.0, "corner {corner}: exploded {o:?}");
+        }
+        let lateral = |o: &[f64; 12]| (o[6] * o[6] + o[7] * o[7]).sqrt();
+        let start = lateral(&obs[0]);
+        let later = obs[3..obs.len().min(10)].iter().map(lateral).fold(0.0, f64::max);
+        // Some corners' translation and rotation errors cancel at the walls: no pre-load.
+        if start > 1.0 {
+            preloaded += 1;
+            assert!(later < 0.5 * start, "corner {corner}: lateral {start} N → {later} N");
+        } else {
+            assert!(later < 1.0, "corner {corner}: lateral {start} N → {later} N");
+        }
+        assert!(e.stats().steps > 0);
+    }
+    assert!(preloaded >= 32, "only {preloaded}/64 corners pre-load the walls: test is vacuous");
+    eprintln!("fixed K̂ succeeded on {successes}/64 corners, {preloaded} pre-loaded");
+}
