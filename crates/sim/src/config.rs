@@ -62,6 +62,9 @@ pub struct PhysicsConfig {
     pub contact_damping_ratio: f64,
     /// Contact prediction distance, mm.
     pub prediction_distance_mm: f64,
+    /// Velocity-based contact prediction of the peg group (Rapier soft CCD), mm; 0 disables.
+    /// Off by default: 0.2 mm made the worst corner penetrate 39 µm instead of 9 µm.
+    pub soft_ccd_mm: f64,
     /// Penetration the solver leaves uncorrected, mm.
     pub allowed_linear_error_mm: f64,
     /// Robot + sensor translational stiffness (per axis), N/m.
@@ -83,7 +86,8 @@ impl Default for PhysicsConfig {
             friction: 0.3,
             contact_frequency_hz: 4000.0,
             contact_damping_ratio: 1.0,
-            prediction_distance_mm: 0.02,
+            prediction_distance_mm: 0.05,
+            soft_ccd_mm: 0.0,
             allowed_linear_error_mm: 0.001,
             coupling_linear_stiffness_n_per_m: 1e5,
             coupling_angular_stiffness_nm_per_rad: 400.0,
@@ -241,6 +245,7 @@ impl SimConfig {
         positive("physics.contact_damping_ratio", p.contact_damping_ratio)?;
         positive("physics.prediction_distance_mm", p.prediction_distance_mm)?;
         non_negative("physics.allowed_linear_error_mm", p.allowed_linear_error_mm)?;
+        non_negative("physics.soft_ccd_mm", p.soft_ccd_mm)?;
         positive("physics.coupling_linear_stiffness_n_per_m", p.coupling_linear_stiffness_n_per_m)?;
         positive(
             "physics.coupling_angular_stiffness_nm_per_rad",

@@ -192,7 +192,10 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         RigidBodyBuilder::dynamic()
             .pose(start)
             // Kinematic bodies do not wake joint-attached bodies (rapier #287).
-            .can_sleep(false),
+            .can_sleep(false)
+            // A pre-loaded peg that breaks free snaps across the clearance at ~0.3 m/s: more than
+            // the prediction distance per step. Soft CCD predicts contacts along its velocity.
+            .soft_ccd_prediction(p.soft_ccd_mm * M_PER_MM),
     );
     let hs = g.peg_side_mm / 2.0;
     let peg_volume_m3 = (g.peg_side_mm * g.peg_side_mm * g.peg_length_mm) * 1e-9;
