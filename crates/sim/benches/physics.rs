@@ -30,5 +30,9 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(physics, benches);
+criterion_group!(
+    /// The simulator benchmarks.
+    physics,
+    benches
+);
 criterion_main!(physics);

@@ -4,7 +4,6 @@
 
 mod common;
 use pead_sim::{SimConfig, sensor};
-use rapier3d_f64::prelude::*;
 
 fn frictionless() -> pead_sim::AssemblyEnv {
     let mut c = SimConfig::paper();
