@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the simulator's hot paths: one physics step in contact, a reset,
 //! and one control step of the fixed-gain controller.
+#![allow(missing_docs)] // criterion_group! generates an undocumented fn
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use pead_sim::{AssemblyEnv, SimConfig};
@@ -30,9 +31,5 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(
-    /// The simulator benchmarks.
-    physics,
-    benches
-);
+criterion_group!(physics, benches);
 criterion_main!(physics);
