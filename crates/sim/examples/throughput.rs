@@ -78,6 +78,7 @@ fn main() {
     if let Some(v) = env_f64("PEAD_ITERS") { config.physics.solver_iterations = v as usize; }
     if let Some(v) = env_f64("PEAD_PRED_MM") { config.physics.prediction_distance_mm = v; }
     if let Some(v) = env_f64("PEAD_FREQ_HZ") { config.physics.contact_frequency_hz = v; }
+    if let Some(v) = env_f64("PEAD_PGS") { config.physics.pgs_iterations = v as usize; }
     config.validate().expect("valid overrides");
     let envs: usize = arg("--envs", "8").parse().expect("--envs is an integer");
     let eps: usize = arg("--episodes", "4").parse().expect("--episodes is an integer");

@@ -52,6 +52,10 @@ pub struct PhysicsConfig {
     pub dt_s: f64,
     /// Rapier solver iterations (substeps) per physics step.
     pub solver_iterations: usize,
+    /// PGS iterations inside each solver iteration. One leaves the six coupled motor rows
+    /// unconverged: the coupling then acts 5–8 % stiff in translation, couples forces into
+    /// tilts and reads only ~0.6 of its angular stiffness under a gravity moment.
+    pub pgs_iterations: usize,
     /// Control period (one RL/compliance step), s; an integer multiple of `dt_s`.
     pub control_period_s: f64,
     /// Coulomb friction coefficient peg/block.
@@ -82,6 +86,7 @@ impl Default for PhysicsConfig {
         Self {
             dt_s: 1e-3,
             solver_iterations: 8,
+            pgs_iterations: 4,
             control_period_s: 0.05,
             friction: 0.3,
             contact_frequency_hz: 4000.0,
@@ -223,13 +228,13 @@ impl SimConfig {
         let p = &self.physics;
         positive("physics.dt_s", p.dt_s)?;
         positive("physics.control_period_s", p.control_period_s)?;
-        if p.solver_iterations == 0 {
-            return Err(ConfigError::OutOfRange {
-                field: "physics.solver_iterations".into(),
-                value: 0.0,
-                min: 1.0,
-                max: f64::INFINITY,
-            });
+        for (field, n) in [
+            ("physics.solver_iterations", p.solver_iterations),
+            ("physics.pgs_iterations", p.pgs_iterations),
+        ] {
+            if n == 0 {
+                return Err(ConfigError::NotPositive { field: field.into(), value: 0.0 });
+            }
         }
         let ratio = p.control_period_s / p.dt_s;
         if ratio < 1.0 || (ratio - ratio.round()).abs() > 1e-6 {

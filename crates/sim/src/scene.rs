@@ -12,10 +12,6 @@ use rapier3d_f64::prelude::*;
 /// Metres per millimetre.
 pub const M_PER_MM: f64 = 1e-3;
 
-/// Factor between the physical angular coupling stiffness and the value given to Rapier's
-/// angular motors (see `build`).
-pub const ANGULAR_MOTOR_SCALE: f64 = 2.0;
-
 /// Handles and constants of a built scene.
 #[derive(Debug, Clone)]
 pub struct SceneInfo {
@@ -72,6 +68,7 @@ pub fn integration_parameters(p: &PhysicsConfig) -> IntegrationParameters {
         ),
         // Recycling keeps stale contact points up to 0.05·length_unit: more than the clearance.
         contact_recycling: false,
+        num_internal_pgs_iterations: p.pgs_iterations,
         friction_model: FrictionModel::Coulomb,
         ..IntegrationParameters::default()
     };
@@ -246,12 +243,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         let (k, c) = if i < 3 {
             (k_lin, c_lin)
         } else {
-            // Rapier's angular joint rows use the quaternion's imaginary part as the error
-            // coordinate (≈ θ/2, Jacobian ≈ ½): an angular motor of stiffness k is measured as
-            // k/2 N·m/rad. Doubling gives the configured physical stiffness (pinned by
-            // `coupling_stiffness_matches_config` in tests/sensor.rs).
-            let c_ang = 2.0 * p.coupling_damping_ratio * (k_ang * inertia[i - 3]).sqrt();
-            (ANGULAR_MOTOR_SCALE * k_ang, ANGULAR_MOTOR_SCALE * c_ang)
+            (k_ang, 2.0 * p.coupling_damping_ratio * (k_ang * inertia[i - 3]).sqrt())
         };
         // Force-based: stiffness in N/m and N·m/rad, independent of the held mass.
         joint = joint

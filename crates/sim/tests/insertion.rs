@@ -24,12 +24,10 @@ fn zero_error_insertion_slides_to_full_depth_with_under_1n() {
     }
 }
 
-/// Above the 10 µm goal, measured and reported (docs/physics.md): at the worst sign corners a
-/// pre-loaded peg breaks free and snaps across the clearance at ~0.3 m/s and overlaps a wall
-/// by up to 17.4 µm (prediction 0.05 mm, 4 kHz contacts). Stiffer contacts (8 kHz: 33 µm) and
-/// soft CCD (39 µm) made it worse. The bound kept here is what still rules out tunnelling:
-/// half the 0.05 mm per-side clearance. Every other physics test holds 10 µm.
-const CORNER_PENETRATION_UM: f64 = 25.0;
+/// The no-tunnelling bound every physics test holds. The worst corner used to reach 17.4 µm
+/// when the coupling's motor rows were left unconverged (one PGS iteration): a pre-loaded peg
+/// snapped free across the clearance. With `pgs_iterations = 4` it stays at 7.8 µm.
+const CORNER_PENETRATION_UM: f64 = 10.0;
 
 fn run(e: &mut AssemblyEnv, err: &[f64; 6]) -> (Vec<[f64; 12]>, bool, f64) {
     let mut obs = vec![e.reset_with_error(err)];

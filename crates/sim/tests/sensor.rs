@@ -3,6 +3,7 @@
 
 mod common;
 use pead_sim::{SimConfig, sensor};
+use rapier3d_f64::prelude::*;
 
 fn hanging() -> pead_sim::AssemblyEnv {
     let mut c = SimConfig::paper();
@@ -46,25 +47,68 @@ fn hanging_pegs_read_zero_when_tared() {
     assert!(common::norm3(&w[3..]) < 1e-4, "{w:?}");
 }
 
-/// Regression pin, not a wish: the static stiffness Rapier's force-based motors realise on a
-/// free `GenericJoint`. Linear ≈ 1.05 × set; angular ≈ 0.63–0.69 × the configured value even
-/// with `ANGULAR_MOTOR_SCALE` = 2 (it is not linear in the motor stiffness). docs/physics.md
-/// uses these measured values for the loop-gain analysis; a Rapier upgrade that changes them
-/// must update both.
-#[test]
-fn coupling_static_stiffness_matches_the_measured_calibration() {
-    let e = hanging();
+/// Loads the free-floating pegs (gravity off) with a pure force at the sensor point or a pure
+/// torque, and returns the steady relative pose of the pegs in the flange frame and the sensor.
+fn deflection_under(load_axis: usize, load: f64) -> (Pose, [f64; 6]) {
+    let mut c = SimConfig::paper();
+    c.physics.gravity_m_s2 = 0.0;
+    c.init.initial_depth_mm = 0.0;
+    let mut e = common::env(c);
     let info = e.scene().clone();
+    let mut pose = *e.world().bodies[info.ee].position();
+    pose.translation.z += 0.02;
+    common::move_to(&mut e, pose, 50);
+    let mut v = [0.0; 3];
+    v[load_axis % 3] = load;
+    let v = Vector::new(v[0], v[1], v[2]);
+    let body = &mut e.world_mut().bodies[info.pegs];
+    if load_axis < 3 {
+        let at = body.translation();
+        body.add_force_at_point(v, at, true);
+    } else {
+        body.add_torque(v, true);
+    }
+    common::hold(&mut e, pose, 1000);
     let w = e.world();
     let rel = w.bodies[info.ee].position().inv_mul(w.bodies[info.pegs].position());
-    let p = &e.config().physics;
-    let raw = sensor::raw_wrench(w, &info);
-    // Linear: the sag under the weight. Angular: the tilt under the gravity moment.
-    let k_lin = raw[2] / rel.translation.z / p.coupling_linear_stiffness_n_per_m;
-    let r = rel.rotation.to_scaled_axis();
-    let k_ang = p.coupling_angular_stiffness_nm_per_rad;
-    let (kx, ky) = (raw[3] / r.x / k_ang, raw[4] / r.y / k_ang);
-    assert!((k_lin - 1.053).abs() < 0.01, "linear ratio {k_lin}");
-    assert!((kx - 0.630).abs() < 0.02, "angular x ratio {kx}");
-    assert!((ky - 0.685).abs() < 0.02, "angular y ratio {ky}");
+    (rel, sensor::raw_wrench(w, &info))
+}
+
+/// The coupling is the diagonal spring the config says: each axis deflects load / k, forces do
+/// not tilt the pegs, and the sensor reads the load. (With one PGS iteration per substep the
+/// six motor rows stay unconverged: 5–8 % too stiff in translation and forces leak into tilts.)
+#[test]
+fn coupling_is_the_configured_diagonal_stiffness() {
+    let p = SimConfig::paper().physics;
+    for axis in 0..6 {
+        let (k, load) = if axis < 3 {
+            (p.coupling_linear_stiffness_n_per_m, 10.0)
+        } else {
+            (p.coupling_angular_stiffness_nm_per_rad, 0.5)
+        };
+        let (rel, w) = deflection_under(axis, load);
+        let r = rel.rotation.to_scaled_axis();
+        let t = rel.translation;
+        let defl = [t.x, t.y, t.z, r.x, r.y, r.z];
+        // The flange is pulled toward the load: a +load on the pegs reads +load.
+        assert!((w[axis] - load).abs() < 1e-3 * load, "axis {axis}: sensor {w:?}");
+        let k_eff = load / defl[axis];
+        assert!((k_eff / k - 1.0).abs() < 2e-3, "axis {axis}: k_eff {k_eff} vs {k}");
+        // Cross-talk: the spring load any other deflection implies is < 1 % of the applied load,
+        // comparing forces and moments over the 30 mm peg length.
+        const LEVER_M: f64 = 0.03;
+        for (j, d) in defl.iter().enumerate() {
+            if j == axis {
+                continue;
+            }
+            let k_j = if j < 3 { p.coupling_linear_stiffness_n_per_m } else { p.coupling_angular_stiffness_nm_per_rad };
+            let convert = match (axis < 3, j < 3) {
+                (true, false) => 1.0 / LEVER_M,
+                (false, true) => LEVER_M,
+                _ => 1.0,
+            };
+            let implied = k_j * d.abs() * convert;
+            assert!(implied < 0.01 * load, "axis {axis} leaks into {j}: {defl:?}");
+        }
+    }
 }
