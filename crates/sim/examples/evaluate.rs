@@ -6,12 +6,14 @@
 //! (per sweep setting, seeds 0..M; 0 skips the sweep), `--sweep full|axes` (27 combinations or
 //! the one-group-at-a-time settings), `--levels -0.8,0,0.8` (action values per group),
 //! `--envs E`, `--threads T`.
-//! For exploring presets, `PEAD_FRICTION`, `PEAD_POS_ERR_MM`, `PEAD_ROT_ERR_DEG`, `PEAD_K_LIN`,
-//! `PEAD_K_ROT`, `PEAD_F_LIMIT`, `PEAD_M_LIMIT` override the preset's values.
+//! `PEAD_*` environment variables override preset values (see `common::config_from_args`).
 //! Ends with one JSON line: the fixed-K̂ summary.
 
 use pead_controller::Vec6;
-use pead_sim::{SimConfig, VecSim};
+use pead_sim::VecSim;
+
+mod common;
+use common::{arg, config_from_args};
 
 /// One finished episode.
 #[derive(Debug, Clone, Copy, Default)]
@@ -60,26 +62,6 @@ impl Summary {
             mean_return: mean(&|e| e.ret),
         }
     }
-}
-
-fn arg(name: &str, default: &str) -> String {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-        .unwrap_or_else(|| default.to_string())
-}
-
-/// Applies the `PEAD_*` environment overrides to `c`.
-fn apply_overrides(c: &mut SimConfig) {
-    let get = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("number"));
-    if let Some(v) = get("PEAD_FRICTION") { c.physics.friction = v; }
-    if let Some(v) = get("PEAD_POS_ERR_MM") { c.init.position_error_mm = v; }
-    if let Some(v) = get("PEAD_ROT_ERR_DEG") { c.init.rotation_error_rad = v.to_radians(); }
-    if let Some(v) = get("PEAD_K_LIN") { c.physics.coupling_linear_stiffness_n_per_m = v; }
-    if let Some(v) = get("PEAD_K_ROT") { c.physics.coupling_angular_stiffness_nm_per_rad = v; }
-    if let Some(v) = get("PEAD_F_LIMIT") { c.episode.force_limit_n = v; }
-    if let Some(v) = get("PEAD_M_LIMIT") { c.episode.moment_limit_nm = v; }
 }
 
 /// Runs seeds 0..n with the constant `action`, keeping every env busy until the queue is empty.
@@ -135,10 +117,7 @@ fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
 }
 
 fn main() {
-    let preset = arg("--preset", "paper");
-    let mut config = SimConfig::preset(&preset).expect("--preset is paper or hard");
-    apply_overrides(&mut config);
-    config.validate().expect("valid config");
+    let (preset, config) = config_from_args();
     let n: usize = arg("--episodes", "1000").parse().expect("--episodes is an integer");
     let sweep_n: usize = arg("--sweep-episodes", "64").parse().expect("integer");
     let full = arg("--sweep", "full") == "full";

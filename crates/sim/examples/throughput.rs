@@ -4,15 +4,10 @@
 //! `cargo run --release -p pead-sim --example throughput [-- --preset hard --envs 8 --episodes 4]`
 
 use pead_sim::{AssemblyEnv, SimConfig, VecSim};
-use std::time::Instant;
 
-fn arg(name: &str, default: &str) -> String {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1).cloned())
-        .unwrap_or_else(|| default.to_string())
-}
+mod common;
+use common::{arg, config_from_args};
+use std::time::Instant;
 
 /// Mean µs per physics step while holding the robot at a pose (free / in contact / wedged).
 fn physics_step_us(config: &SimConfig, error: [f64; 6], push_mm: f64) -> (f64, f64) {
@@ -35,51 +30,33 @@ fn physics_step_us(config: &SimConfig, error: [f64; 6], push_mm: f64) -> (f64, f
     (us, env.max_penetration_m() * 1e6)
 }
 
+/// Control steps/s over `episodes × envs` autoreset episodes, worst penetration, success rate.
 fn episodes(config: &SimConfig, envs: usize, threads: usize, episodes: usize) -> (f64, f64, f64) {
     let mut sim = VecSim::new(config.clone(), envs, threads).expect("valid config");
-    let mut steps = 0usize;
+    sim.reset(&(0..envs as u64).collect::<Vec<_>>()).expect("seeds match");
+    let actions = vec![[0.0; 6]; envs];
+    let (mut steps, mut finished, mut success) = (0usize, 0usize, 0usize);
     let mut max_pen: f64 = 0.0;
-    let mut success = 0usize;
     let t = Instant::now();
-    for ep in 0..episodes {
-        let seeds: Vec<u64> = (0..envs as u64).map(|i| 1000 * ep as u64 + i).collect();
-        sim.reset(&seeds).expect("seeds match");
-        let mut live = vec![true; envs];
-        while live.iter().any(|&l| l) {
-            // Finished envs are reset to keep the batch full, as a training loop would.
-            for (i, l) in live.iter().enumerate() {
-                if !l && sim.envs()[i].is_done() {
-                    sim.reset_one(i, 7_000_000 + (ep * envs + i) as u64).expect("index");
-                }
+    while finished < episodes * envs {
+        for r in sim.step_autoreset(&actions).expect("finite actions") {
+            if r.info.autoreset {
+                continue;
             }
-            let res = sim.step(&vec![[0.0; 6]; envs]).expect("finite actions");
-            for (i, r) in res.iter().enumerate() {
-                if live[i] {
-                    steps += 1;
-                    max_pen = max_pen.max(r.info.max_penetration_um);
-                    if r.terminated || r.truncated {
-                        live[i] = false;
-                        success += r.info.success as usize;
-                    }
-                }
+            steps += 1;
+            max_pen = max_pen.max(r.info.max_penetration_um);
+            if r.terminated || r.truncated {
+                finished += 1;
+                success += r.info.success as usize;
             }
         }
     }
     let rate = steps as f64 / t.elapsed().as_secs_f64();
-    (rate, max_pen, success as f64 / (episodes * envs) as f64)
+    (rate, max_pen, success as f64 / finished as f64)
 }
 
 fn main() {
-    let preset = arg("--preset", "paper");
-    let mut config = SimConfig::preset(&preset).expect("preset is paper or hard");
-    // Parameter sweeps for docs/physics.md: PEAD_DT_S, PEAD_ITERS, PEAD_PRED_MM, PEAD_FREQ_HZ.
-    let env_f64 = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("number"));
-    if let Some(v) = env_f64("PEAD_DT_S") { config.physics.dt_s = v; }
-    if let Some(v) = env_f64("PEAD_ITERS") { config.physics.solver_iterations = v as usize; }
-    if let Some(v) = env_f64("PEAD_PRED_MM") { config.physics.prediction_distance_mm = v; }
-    if let Some(v) = env_f64("PEAD_FREQ_HZ") { config.physics.contact_frequency_hz = v; }
-    if let Some(v) = env_f64("PEAD_PGS") { config.physics.pgs_iterations = v as usize; }
-    config.validate().expect("valid overrides");
+    let (preset, config) = config_from_args();
     let envs: usize = arg("--envs", "8").parse().expect("--envs is an integer");
     let eps: usize = arg("--episodes", "4").parse().expect("--episodes is an integer");
 

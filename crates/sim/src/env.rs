@@ -43,6 +43,9 @@ pub struct StepInfo {
     pub max_penetration_um: f64,
     /// Control steps taken this episode.
     pub steps: u32,
+    /// This result is the reset of a `VecSim` autoreset step, not a transition: learn nothing
+    /// from it (gymnasium's NEXT_STEP mode).
+    pub autoreset: bool,
 }
 
 /// Result of one control step.
@@ -111,7 +114,6 @@ pub struct AssemblyEnv {
     cmd: Pose,
     wrench: Vec6,
     stats: EpisodeStats,
-    depth_mm: f64,
     max_pen_m: f64,
     done: bool,
     error: Vec6,
@@ -128,23 +130,21 @@ impl AssemblyEnv {
         let snapshot = Snapshot::take(&world);
         let hole_frame = scene::aligned_pose(&config.geometry, 0.0);
         let cmd = *world.bodies[info.ee].position();
-        let mut env = Self {
+        let wrench = sensor::tared_wrench(&world, &info);
+        // Done until the first reset: stepping a never-reset env is an error.
+        Ok(Self {
             config,
             world,
             info,
             snapshot,
             hole_frame,
             cmd,
-            wrench: [0.0; 6],
+            wrench,
             stats: EpisodeStats::default(),
-            depth_mm: 0.0,
             max_pen_m: 0.0,
             done: true,
             error: [0.0; 6],
-        };
-        env.reset_with_error(&[0.0; 6]);
-        env.done = true;
-        Ok(env)
+        })
     }
 
     /// Samples the initial pose error uniformly in ±`init` ranges from `seed` and resets.
@@ -181,7 +181,6 @@ impl AssemblyEnv {
         self.cmd = cmd;
         self.wrench = sensor::tared_wrench(&self.world, &self.info);
         self.stats = EpisodeStats::default();
-        self.depth_mm = self.peg_depth_mm();
         self.done = false;
         self.error = *error;
         self.observation()
@@ -228,7 +227,7 @@ impl AssemblyEnv {
             }
         }
         self.cmd = reached;
-        self.depth_mm = self.peg_depth_mm();
+        let depth_mm = self.peg_depth_mm();
         self.wrench = sensor::tared_wrench(&self.world, &self.info);
         self.check_finite()?;
 
@@ -237,7 +236,7 @@ impl AssemblyEnv {
         let outcome = judge_step(
             &self.config.episode,
             &self.config.planner,
-            self.depth_mm,
+            depth_mm,
             &self.wrench,
             steps_taken,
         );
@@ -251,15 +250,34 @@ impl AssemblyEnv {
             terminated: outcome.terminated(),
             truncated: outcome.truncated(),
             info: StepInfo {
-                depth_mm: self.depth_mm,
+                depth_mm,
                 success: outcome == Outcome::Success,
                 overload: outcome == Outcome::Overload,
                 peak_force_n: self.stats.peak_force_n,
                 peak_moment_nm: self.stats.peak_moment_nm,
                 max_penetration_um: self.max_pen_m * 1e6,
                 steps: self.stats.steps,
+                autoreset: false,
             },
         })
+    }
+
+    /// Resets with `seed` and wraps the first observation as the result of an autoreset step:
+    /// zero reward, not done, `info.autoreset` set.
+    pub fn autoreset(&mut self, seed: u64) -> StepResult {
+        let obs = self.reset(seed);
+        StepResult {
+            obs,
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            info: StepInfo {
+                depth_mm: self.peg_depth_mm(),
+                max_penetration_um: self.max_pen_m * 1e6,
+                autoreset: true,
+                ..StepInfo::default()
+            },
+        }
     }
 
     /// The current state (eq. 1).

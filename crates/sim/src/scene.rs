@@ -159,6 +159,12 @@ fn inertia_about_sensor(g: &GeometryConfig, pegs_local_mm: &[[f64; 2]], mass_eac
     i
 }
 
+/// Inertia of the lumped holder mass about each axis, kg·m²: that of a 20 mm cube, so the
+/// extra mass cannot spin freely.
+fn holder_inertia(g: &GeometryConfig) -> f64 {
+    g.holder_mass_kg * 0.02 * 0.02 / 6.0
+}
+
 /// Builds the world with the pegs aligned at `init.initial_depth_mm`, at rest.
 pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     let g = &config.geometry;
@@ -206,11 +212,8 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         world.insert_collider(col, Some(pegs));
     }
     if g.holder_mass_kg > 0.0 {
-        // A small plate-like inertia so the lumped mass cannot spin freely.
-        let r = 0.02_f64;
-        let inertia = g.holder_mass_kg * r * r / 6.0;
         world.bodies[pegs].set_additional_mass_properties(
-            MassProperties::new(Vector::ZERO, g.holder_mass_kg, Vector::splat(inertia)),
+            MassProperties::new(Vector::ZERO, g.holder_mass_kg, Vector::splat(holder_inertia(g))),
             true,
         );
     }
@@ -225,7 +228,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     let c_lin = 2.0 * p.coupling_damping_ratio * (k_lin * mass_kg).sqrt();
     let mut inertia = inertia_about_sensor(g, &holes, mass_each);
     for v in &mut inertia {
-        *v += g.holder_mass_kg * 0.02 * 0.02 / 6.0;
+        *v += holder_inertia(g);
     }
     let mut joint = GenericJointBuilder::new(JointAxesMask::empty())
         .local_frame1(Pose::IDENTITY)

@@ -1,16 +1,38 @@
 //! `VecSim`: N independent worlds stepped on a rayon pool. Each world only ever touches its own
 //! state, so results are bitwise identical whatever the thread count.
+//!
+//! Autoreset follows gymnasium's NEXT_STEP mode: the step after an env's episode ends resets it
+//! (its action is ignored) and returns the new first observation with `info.autoreset` set.
+//! The seed of env i's k-th automatic reset is derived from the seed it was last reset with
+//! and k, so a batch replays exactly from `reset(seeds)`.
 
 use crate::config::SimConfig;
 use crate::env::{AssemblyEnv, Observation, StepResult};
 use crate::error::SimError;
+use crate::rng::SplitMix64;
 use pead_controller::Vec6;
 use rayon::prelude::*;
 
 /// A batch of environments sharing one configuration.
 pub struct VecSim {
     envs: Vec<AssemblyEnv>,
+    autoreset: Vec<AutoresetState>,
     pool: rayon::ThreadPool,
+}
+
+/// Per-env bookkeeping for NEXT_STEP autoreset.
+#[derive(Debug, Clone, Copy, Default)]
+struct AutoresetState {
+    seed: u64,
+    episodes: u64,
+    pending: bool,
+}
+
+impl AutoresetState {
+    fn next_seed(&mut self) -> u64 {
+        self.episodes += 1;
+        SplitMix64::new(self.seed ^ self.episodes.wrapping_mul(0xD1B5_4A32_D192_ED03)).next_u64()
+    }
 }
 
 impl VecSim {
@@ -30,7 +52,7 @@ impl VecSim {
                 .map(|_| AssemblyEnv::new(config.clone()))
                 .collect::<Result<Vec<_>, _>>()
         })?;
-        Ok(Self { envs, pool })
+        Ok(Self { autoreset: vec![AutoresetState::default(); envs.len()], envs, pool })
     }
 
     /// Number of environments.
@@ -51,6 +73,9 @@ impl VecSim {
     /// Resets env i with `seeds[i]`.
     pub fn reset(&mut self, seeds: &[u64]) -> Result<Vec<Observation>, SimError> {
         self.check_len("seeds", seeds.len())?;
+        for (a, &seed) in self.autoreset.iter_mut().zip(seeds) {
+            *a = AutoresetState { seed, ..AutoresetState::default() };
+        }
         let envs = &mut self.envs;
         Ok(self.pool.install(|| {
             envs.par_iter_mut().zip(seeds).map(|(e, &s)| e.reset(s)).collect()
@@ -60,7 +85,31 @@ impl VecSim {
     /// Resets only env `i`.
     pub fn reset_one(&mut self, i: usize, seed: u64) -> Result<Observation, SimError> {
         self.check_index(i)?;
+        self.autoreset[i] = AutoresetState { seed, ..AutoresetState::default() };
         Ok(self.envs[i].reset(seed))
+    }
+
+    /// Steps every env, resetting instead those whose episode ended on the previous call
+    /// (NEXT_STEP autoreset; see the module docs).
+    pub fn step_autoreset(&mut self, actions: &[Vec6]) -> Result<Vec<StepResult>, SimError> {
+        self.check_len("actions", actions.len())?;
+        let (envs, states) = (&mut self.envs, &mut self.autoreset);
+        let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(states.par_iter_mut())
+                .zip(actions)
+                .map(|((e, st), a)| {
+                    if st.pending || e.is_done() {
+                        st.pending = false;
+                        return Ok(e.autoreset(st.next_seed()));
+                    }
+                    let r = e.step(a)?;
+                    st.pending = r.terminated || r.truncated;
+                    Ok(r)
+                })
+                .collect()
+        });
+        Self::name_failures(results)
     }
 
     /// Steps every env with its action; the first failing env is named in the error.
@@ -70,6 +119,10 @@ impl VecSim {
         let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
             envs.par_iter_mut().zip(actions).map(|(e, a)| e.step(a)).collect()
         });
+        Self::name_failures(results)
+    }
+
+    fn name_failures(results: Vec<Result<StepResult, SimError>>) -> Result<Vec<StepResult>, SimError> {
         results
             .into_iter()
             .enumerate()

@@ -61,3 +61,35 @@ fn vecsim_reports_bad_actions_with_the_env_index() {
     assert!(msg.contains("env 1") && msg.contains("action[1]"), "{msg}");
     assert!(sim.step(&[[0.0; 6]]).unwrap_err().to_string().contains("expected 2"));
 }
+
+fn autoreset_run(threads: usize) -> (Vec<u64>, usize) {
+    let n = 2;
+    let mut sim = VecSim::new(SimConfig::paper(), n, threads).unwrap();
+    sim.reset(&[5, 6]).unwrap();
+    let mut last_done = vec![false; n];
+    let mut bits = vec![];
+    let mut resets = 0;
+    for t in 0..120 {
+        let acts: Vec<[f64; 6]> = (0..n).map(|i| actions(t, i)).collect();
+        for (i, r) in sim.step_autoreset(&acts).unwrap().into_iter().enumerate() {
+            // NEXT_STEP: the step after an episode ends is a reset step, and only that one.
+            assert_eq!(r.info.autoreset, last_done[i], "env {i} step {t}");
+            if r.info.autoreset {
+                resets += 1;
+                assert_eq!(r.reward, 0.0);
+                assert!(!r.terminated && !r.truncated);
+                assert!((r.obs[2] + 1.0).abs() <= 0.2 + 1e-9, "starts 1 mm deep: z {}", r.obs[2]);
+            }
+            last_done[i] = r.terminated || r.truncated;
+            bits.extend(r.obs.iter().map(|v| v.to_bits()));
+        }
+    }
+    (bits, resets)
+}
+
+#[test]
+fn vecsim_autoresets_on_the_step_after_an_episode_ends_deterministically() {
+    let (one, resets) = autoreset_run(1);
+    assert!(resets >= 2, "120 steps hold at least two episodes per env: {resets} resets");
+    assert_eq!(one, autoreset_run(2).0);
+}
