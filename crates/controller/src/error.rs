@@ -66,6 +66,20 @@ pub enum ConfigError {
         /// Actual length.
         got: usize,
     },
+    /// No configuration field has this name.
+    #[error("invalid config: unknown field `{field}`")]
+    Unknown {
+        /// The name given.
+        field: String,
+    },
+    /// A value of the wrong kind (e.g. a list where a number belongs).
+    #[error("invalid config: field `{field}` must be {expected}")]
+    Type {
+        /// Field name.
+        field: String,
+        /// What the field takes, e.g. "a number" or "6 numbers".
+        expected: &'static str,
+    },
 }
 
 /// Why an [`crate::ActionMapping`] could not be built or applied.

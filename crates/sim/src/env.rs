@@ -289,6 +289,15 @@ impl AssemblyEnv {
         [t.x, t.y, t.z, r.x, r.y, r.z, w[0], w[1], w[2], w[3], w[4], w[5]]
     }
 
+    /// Actual pose of the peg group's sensor point relative to the hole frame: x, y, z in mm,
+    /// rotation vector in rad (the commanded pose is in the observation).
+    pub fn peg_pose(&self) -> Vec6 {
+        let rel = self.hole_frame.inv_mul(self.world.bodies[self.info.pegs].position());
+        let t = rel.translation / M_PER_MM;
+        let r = rel.rotation.to_scaled_axis();
+        [t.x, t.y, t.z, r.x, r.y, r.z]
+    }
+
     /// Insertion depth of the peg group's sensor point below its tips-at-top pose, mm.
     pub fn peg_depth_mm(&self) -> f64 {
         let z = self.world.bodies[self.info.pegs].translation().z;

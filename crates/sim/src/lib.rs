@@ -8,6 +8,7 @@
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod keys;
 pub mod rng;
 pub mod scene;
 pub mod sensor;
@@ -16,4 +17,5 @@ pub mod vec;
 pub use config::{GeometryConfig, InitConfig, PhysicsConfig, SimConfig};
 pub use env::{AssemblyEnv, Observation, StepInfo, StepResult};
 pub use error::SimError;
+pub use keys::{CONFIG_KEYS, ConfigValue};
 pub use vec::VecSim;

@@ -1,0 +1,280 @@
+//! `pead._native`: a thin PyO3 shell over `pead-sim`. It converts arrays and configs, maps
+//! errors onto a small exception tree, and releases the GIL while the worlds step. No physics
+//! and no control law live here.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use pead_controller::ActionMapping;
+use pead_sim::{CONFIG_KEYS, ConfigValue, SimConfig, SimError, StepResult, VecSim};
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+create_exception!(_native, PeadError, PyException, "Base class of every pead error.");
+create_exception!(_native, ConfigError, PeadError, "A configuration field is unknown or invalid.");
+create_exception!(_native, ActionError, PeadError, "Actions have the wrong shape, dtype or a NaN/inf.");
+create_exception!(_native, ResetNeeded, PeadError, "step() after the episode ended, or before reset().");
+create_exception!(_native, ClosedError, PeadError, "The environment was closed.");
+create_exception!(_native, SimulationError, PeadError, "The physics produced a non-finite state.");
+
+/// Rust errors as Python exceptions (a local newtype: the orphan rule forbids `From` directly).
+struct Error(SimError);
+
+impl From<SimError> for Error {
+    fn from(e: SimError) -> Self {
+        Self(e)
+    }
+}
+
+impl From<Error> for PyErr {
+    fn from(Error(e): Error) -> PyErr {
+        let msg = e.to_string();
+        let root = match &e {
+            SimError::InEnv { source, .. } => source.as_ref(),
+            other => other,
+        };
+        match root {
+            SimError::Config(_) | SimError::Mapping(_) => ConfigError::new_err(msg),
+            SimError::NonFiniteAction { .. } | SimError::Shape { .. } => ActionError::new_err(msg),
+            SimError::EpisodeOver => ResetNeeded::new_err(msg),
+            SimError::Diverged { .. } => SimulationError::new_err(msg),
+            _ => PeadError::new_err(msg),
+        }
+    }
+}
+
+fn to_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<ConfigValue> {
+    let bad = || ConfigError::new_err(format!("invalid config: field `{key}` has an unsupported value {v}"));
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad());
+    }
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(ConfigValue::Number(x));
+    }
+    if let Ok(xs) = v.extract::<Vec<f64>>() {
+        return Ok(ConfigValue::List(xs));
+    }
+    if let Ok(ps) = v.extract::<Vec<[f64; 2]>>() {
+        return Ok(ConfigValue::Points(ps));
+    }
+    Err(bad())
+}
+
+fn from_value<'py>(py: Python<'py>, v: ConfigValue) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        ConfigValue::Number(x) => x.into_pyobject(py)?.into_any(),
+        ConfigValue::List(xs) => PyList::new(py, xs)?.into_any(),
+        ConfigValue::Points(ps) => PyList::new(py, ps.iter().map(|p| p.to_vec()))?.into_any(),
+    })
+}
+
+/// The named preset with `overrides` ({"physics.friction": 0.5, ...}) applied and validated.
+fn build_config(preset: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SimConfig> {
+    let mut c = SimConfig::preset(preset).ok_or_else(|| {
+        ConfigError::new_err(format!("invalid config: unknown preset `{preset}` (paper, hard)"))
+    })?;
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            c.set(&key, &to_value(&key, &v)?).map_err(SimError::from).map_err(Error)?;
+        }
+    }
+    c.validate().map_err(SimError::from).map_err(Error)?;
+    Ok(c)
+}
+
+/// Every configuration field of a preset as {"section.field": value}.
+#[pyfunction]
+#[pyo3(signature = (preset = "paper"))]
+fn preset_config<'py>(py: Python<'py>, preset: &str) -> PyResult<Bound<'py, PyDict>> {
+    let c = build_config(preset, None)?;
+    let d = PyDict::new(py);
+    for key in CONFIG_KEYS {
+        d.set_item(key, from_value(py, c.get(key).map_err(SimError::from).map_err(Error)?)?)?;
+    }
+    Ok(d)
+}
+
+/// The dotted names of every configuration field.
+#[pyfunction]
+fn config_keys() -> Vec<&'static str> {
+    CONFIG_KEYS.to_vec()
+}
+
+/// Validates a reduction matrix F (m×l, full column rank) and returns (F, pinv(F)) as arrays:
+/// reduced actions a_rd map to full ones as a_rd · pinv(F) (eq. 15).
+#[pyfunction]
+fn action_mapping<'py>(
+    py: Python<'py>,
+    f: PyReadonlyArray2<'py, f64>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let (m, l) = (f.shape()[0], f.shape()[1]);
+    let flat: Vec<f64> = f.as_array().iter().copied().collect();
+    let map = ActionMapping::from_rows(m, l, &flat).map_err(SimError::from).map_err(Error)?;
+    Ok(mapping_arrays(py, &map))
+}
+
+/// The paper's 6×3 F (eq. 16) and its pinv, which copies [Δp, Δz, Δo] into their 6-D slots.
+#[pyfunction]
+fn paper_action_mapping<'py>(py: Python<'py>) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+    mapping_arrays(py, &ActionMapping::paper())
+}
+
+fn mapping_arrays<'py>(
+    py: Python<'py>,
+    map: &ActionMapping,
+) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+    let to = |x: &pead_controller::DMatrix<f64>| {
+        Array2::from_shape_fn((x.nrows(), x.ncols()), |(i, j)| x[(i, j)]).into_pyarray(py)
+    };
+    (to(map.f()), to(map.extension()))
+}
+
+/// Copies a (n, 6) float32 or float64 array into owned rows.
+fn actions_from(a: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[f64; 6]>> {
+    let arr: PyReadonlyArray2<'_, f64> = if let Ok(x) = a.extract::<PyReadonlyArray2<'_, f64>>() {
+        x
+    } else if let Ok(x) = a.extract::<PyReadonlyArray2<'_, f32>>() {
+        return rows(x.shape(), n, x.as_array().iter().map(|&v| v as f64).collect());
+    } else {
+        return Err(ActionError::new_err(
+            "actions must be a 2-D float32 or float64 numpy array of shape (num_envs, 6)",
+        ));
+    };
+    rows(arr.shape(), n, arr.as_array().iter().copied().collect())
+}
+
+fn rows(shape: &[usize], n: usize, flat: Vec<f64>) -> PyResult<Vec<[f64; 6]>> {
+    if shape != [n, 6] {
+        return Err(ActionError::new_err(format!("actions must have shape ({n}, 6), got {shape:?}")));
+    }
+    Ok(flat.chunks_exact(6).map(|c| std::array::from_fn(|i| c[i])).collect())
+}
+
+/// Batched step results as fresh numpy arrays: obs, reward, terminated, truncated, info.
+type StepArrays<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyDict>,
+);
+
+fn step_arrays<'py>(py: Python<'py>, rs: &[StepResult]) -> PyResult<StepArrays<'py>> {
+    let n = rs.len();
+    let obs = Array2::from_shape_fn((n, 12), |(i, j)| rs[i].obs[j]);
+    let col = |f: &dyn Fn(&StepResult) -> f64| Array1::from_iter(rs.iter().map(f)).into_pyarray(py);
+    let flag = |f: &dyn Fn(&StepResult) -> bool| Array1::from_iter(rs.iter().map(f)).into_pyarray(py);
+    let info = PyDict::new(py);
+    info.set_item("depth_mm", col(&|r| r.info.depth_mm))?;
+    info.set_item("success", flag(&|r| r.info.success))?;
+    info.set_item("overload", flag(&|r| r.info.overload))?;
+    info.set_item("peak_force_n", col(&|r| r.info.peak_force_n))?;
+    info.set_item("peak_moment_nm", col(&|r| r.info.peak_moment_nm))?;
+    info.set_item("max_penetration_um", col(&|r| r.info.max_penetration_um))?;
+    info.set_item("steps", Array1::from_iter(rs.iter().map(|r| r.info.steps as i64)).into_pyarray(py))?;
+    info.set_item("autoreset", flag(&|r| r.info.autoreset))?;
+    Ok((
+        obs.into_pyarray(py),
+        col(&|r| r.reward),
+        flag(&|r| r.terminated),
+        flag(&|r| r.truncated),
+        info,
+    ))
+}
+
+/// N independent simulated assembly environments stepped on a thread pool.
+#[pyclass(module = "pead._native", name = "VecSim")]
+struct PyVecSim {
+    inner: Option<VecSim>,
+}
+
+impl PyVecSim {
+    fn sim(&mut self) -> PyResult<&mut VecSim> {
+        self.inner.as_mut().ok_or_else(|| ClosedError::new_err("the environment is closed"))
+    }
+}
+
+#[pymethods]
+impl PyVecSim {
+    /// Builds `num_envs` worlds of `preset` with `overrides` on `threads` worker threads.
+    #[new]
+    #[pyo3(signature = (num_envs, threads = 1, preset = "paper", overrides = None))]
+    fn new(
+        py: Python<'_>,
+        num_envs: usize,
+        threads: usize,
+        preset: &str,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let config = build_config(preset, overrides)?;
+        let sim = py.detach(|| VecSim::new(config, num_envs, threads)).map_err(Error)?;
+        Ok(Self { inner: Some(sim) })
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> PyResult<usize> {
+        self.inner.as_ref().map(VecSim::len).ok_or_else(|| ClosedError::new_err("closed"))
+    }
+
+    /// Resets env i with `seeds[i]`; returns the (n, 12) first observations.
+    fn reset<'py>(&mut self, py: Python<'py>, seeds: Vec<u64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let sim = self.sim()?;
+        let obs = py.detach(|| sim.reset(&seeds)).map_err(Error)?;
+        Ok(Array2::from_shape_fn((obs.len(), 12), |(i, j)| obs[i][j]).into_pyarray(py))
+    }
+
+    /// Steps every env with its row of the (n, 6) `actions`. With `autoreset` (gymnasium's
+    /// NEXT_STEP mode) an env whose episode ended on the previous call is reset instead.
+    #[pyo3(signature = (actions, autoreset = true))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+        autoreset: bool,
+    ) -> PyResult<StepArrays<'py>> {
+        let sim = self.sim()?;
+        let acts = actions_from(actions, sim.len())?;
+        let rs = py
+            .detach(|| if autoreset { sim.step_autoreset(&acts) } else { sim.step(&acts) })
+            .map_err(Error)?;
+        step_arrays(py, &rs)
+    }
+
+    /// Actual peg-group poses (n, 6): x, y, z mm and rotation vector rad, in the hole frame.
+    fn peg_poses<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let sim = self.sim()?;
+        let envs = sim.envs();
+        Ok(Array2::from_shape_fn((envs.len(), 6), |(i, j)| envs[i].peg_pose()[j]).into_pyarray(py))
+    }
+
+    /// Releases the worlds; every later call raises `ClosedError`.
+    fn close(&mut self) {
+        self.inner = None;
+    }
+
+    /// Whether `close()` was called.
+    #[getter]
+    fn closed(&self) -> bool {
+        self.inner.is_none()
+    }
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<PyVecSim>()?;
+    m.add_function(wrap_pyfunction!(preset_config, m)?)?;
+    m.add_function(wrap_pyfunction!(config_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(action_mapping, m)?)?;
+    m.add_function(wrap_pyfunction!(paper_action_mapping, m)?)?;
+    m.add("PeadError", py.get_type::<PeadError>())?;
+    m.add("ConfigError", py.get_type::<ConfigError>())?;
+    m.add("ActionError", py.get_type::<ActionError>())?;
+    m.add("ResetNeeded", py.get_type::<ResetNeeded>())?;
+    m.add("ClosedError", py.get_type::<ClosedError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    Ok(())
+}

@@ -1,0 +1,31 @@
+"""pead: a Rust/Rapier simulator of the PEAD paper's three-peg assembly task, with gymnasium
+environments (``pead/ThreePegAssembly-v0``, ``pead/ThreePegAssemblyHard-v0``)."""
+
+import gymnasium
+
+from pead.config import PeadConfig
+from pead.envs import AssemblyEnv, AssemblyVecEnv
+from pead.errors import ActionError, ClosedError, ConfigError, PeadError, ResetNeeded, SimulationError
+
+__version__ = "0.1.0"
+
+for _id, _preset in (("pead/ThreePegAssembly-v0", "paper"), ("pead/ThreePegAssemblyHard-v0", "hard")):
+    if _id not in gymnasium.registry:
+        gymnasium.register(
+            id=_id,
+            entry_point="pead.envs:AssemblyEnv",
+            vector_entry_point="pead.envs:AssemblyVecEnv",
+            kwargs={"preset": _preset},
+        )
+
+__all__ = [
+    "ActionError",
+    "AssemblyEnv",
+    "AssemblyVecEnv",
+    "ClosedError",
+    "ConfigError",
+    "PeadConfig",
+    "PeadError",
+    "ResetNeeded",
+    "SimulationError",
+]

@@ -1,0 +1,183 @@
+"""Gymnasium environments over the Rust simulator.
+
+``AssemblyEnv`` is a ``gymnasium.Env``; ``AssemblyVecEnv`` is a ``gymnasium.vector.VectorEnv``
+with NEXT_STEP autoreset, stepping all worlds in Rust with the GIL released. Both take the
+paper's correction factors a ∈ [−0.8, 0.8] directly (no rescaling to [−1, 1]); finite values
+outside the bounds are clipped in Rust. ``action_mapping`` ("paper" or an m×l matrix F) makes
+the env take reduced actions a_rd and apply a_rd · pinv(F) (eq. 15).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Sequence
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from pead import _native
+from pead.config import PeadConfig
+from pead.errors import ActionError, ConfigError
+
+#: Finite observation bounds: pose mm / rad, wrench N / N·m (far outside any sane episode).
+OBS_HIGH = np.array([100, 100, 100, np.pi, np.pi, np.pi, 1e4, 1e4, 1e4, 1e3, 1e3, 1e3], np.float32)
+INFO_KEYS = ("depth_mm", "success", "overload", "peak_force_n", "peak_moment_nm",
+             "max_penetration_um", "steps", "autoreset")
+
+
+def resolve_config(preset: str, config: PeadConfig | Mapping[str, Any] | None) -> PeadConfig:
+    """A preset with optional overrides (a ``PeadConfig`` replaces it whole)."""
+    if isinstance(config, PeadConfig):
+        return config
+    base = PeadConfig.preset(preset)
+    return PeadConfig.from_dict(config, base) if config else base
+
+
+def resolve_mapping(mapping: str | np.ndarray | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """(F, pinv(F)) for an ``action_mapping`` option, validated in Rust."""
+    if mapping is None:
+        return None
+    if isinstance(mapping, str):
+        if mapping != "paper":
+            raise ConfigError(f"invalid config: unknown action_mapping `{mapping}` (use 'paper' or a matrix)")
+        return _native.paper_action_mapping()
+    f = np.asarray(mapping, dtype=np.float64)
+    if f.ndim != 2 or f.shape[0] != 6:
+        raise ConfigError(f"invalid config: action_mapping must be a 6×l matrix, got shape {f.shape}")
+    return _native.action_mapping(f)
+
+
+def _as_actions(actions: Any, n: int, dim: int) -> np.ndarray:
+    a = np.asarray(actions)
+    if a.dtype.kind != "f":
+        raise ActionError(f"actions must be float32 or float64, got {a.dtype}")
+    if a.shape != (n, dim):
+        raise ActionError(f"actions must have shape ({n}, {dim}), got {a.shape}")
+    return a
+
+
+class AssemblyVecEnv(VectorEnv):
+    """``num_envs`` assembly worlds stepped together (NEXT_STEP autoreset)."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        preset: str = "paper",
+        config: PeadConfig | Mapping[str, Any] | None = None,
+        threads: int = 1,
+        action_mapping: str | np.ndarray | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"invalid config: render_mode `{render_mode}` (use 'rgb_array')")
+        self.config = resolve_config(preset, config)
+        self._mapping = resolve_mapping(action_mapping)
+        self._sim = _native.VecSim(num_envs, threads, "paper", self.config.to_dict())
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        c = self.config.compliance
+        dim = 6 if self._mapping is None else self._mapping[0].shape[1]
+        self.single_action_space = spaces.Box(c.action_lb, c.action_ub, (dim,), np.float32)
+        self.single_observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self._obs = np.zeros((num_envs, 12), np.float64)
+
+    def reset(
+        self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Resets every env; an int ``seed`` gives env i the seed ``seed + i``."""
+        super().reset(seed=seed if isinstance(seed, int) or seed is None else None)
+        if seed is None:
+            seeds = [int(s) for s in self.np_random.integers(0, 2**63 - 1, self.num_envs)]
+        elif isinstance(seed, int):
+            seeds = [seed + i for i in range(self.num_envs)]
+        else:
+            seeds = [int(s) for s in seed]
+        self._obs = self._sim.reset(seeds)
+        return self._obs.astype(np.float32), {}
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Steps every env; an env whose episode ended last step is reset instead."""
+        a = _as_actions(actions, self.num_envs, self.single_action_space.shape[0])
+        if self._mapping is not None:
+            a = a.astype(np.float64) @ self._mapping[1]
+        obs, reward, terminated, truncated, info = self._sim.step(a, autoreset=True)
+        self._obs = obs
+        infos: dict[str, Any] = {}
+        for key in INFO_KEYS:
+            infos[key] = info[key]
+            infos["_" + key] = np.ones(self.num_envs, dtype=bool)
+        return obs.astype(np.float32), reward, terminated, truncated, infos
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One rgb_array frame per env."""
+        if self.render_mode != "rgb_array":
+            return None
+        from pead.viz import render_frame
+
+        poses = self._sim.peg_poses()
+        return tuple(render_frame(self._obs[i], poses[i], self.config) for i in range(self.num_envs))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Releases the native worlds."""
+        self._sim.close()
+
+
+class AssemblyEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+    """One assembly episode: the paper's task (or ``preset="hard"``) under compliance control."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        preset: str = "paper",
+        config: PeadConfig | Mapping[str, Any] | None = None,
+        action_mapping: str | np.ndarray | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        self._vec = AssemblyVecEnv(1, preset, config, 1, action_mapping, render_mode)
+        self.config = self._vec.config
+        self.render_mode = render_mode
+        self.action_space = self._vec.single_action_space
+        self.observation_space = self._vec.single_observation_space
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Starts an episode; without ``seed`` the next seed comes from ``np_random``."""
+        super().reset(seed=seed)
+        s = seed if seed is not None else int(self.np_random.integers(0, 2**63 - 1))
+        obs, _ = self._vec.reset(seed=[s])
+        return obs[0], {}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One control step; raises ``ResetNeeded`` after the episode ended."""
+        a = np.asarray(action)
+        if a.shape != self.action_space.shape:
+            raise ActionError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        a = _as_actions(a[None], 1, a.shape[0])
+        if self._vec._mapping is not None:
+            a = a.astype(np.float64) @ self._vec._mapping[1]
+        obs, reward, terminated, truncated, info = self._vec._sim.step(a, autoreset=False)
+        self._vec._obs = obs
+        return (
+            obs[0].astype(np.float32),
+            float(reward[0]),
+            bool(terminated[0]),
+            bool(truncated[0]),
+            {k: info[k][0].item() for k in INFO_KEYS},
+        )
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """An rgb_array frame of the current state."""
+        frames = self._vec.render()
+        return None if frames is None else frames[0]
+
+    def close(self) -> None:
+        """Releases the native world."""
+        self._vec.close()
