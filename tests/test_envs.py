@@ -1,0 +1,124 @@
+"""Gymnasium contracts of AssemblyEnv and AssemblyVecEnv."""
+
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
+
+import pead
+from pead import AssemblyEnv, AssemblyVecEnv
+
+from conftest import random_actions
+
+
+def test_single_env_passes_gymnasium_check_env_with_warnings_as_errors():
+    # Through make, so the checker can re-create the env in other render modes from its spec.
+    env = gymnasium.make("pead/ThreePegAssembly-v0", render_mode="rgb_array").unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=False)
+    env.close()
+
+
+def test_registered_ids_make_both_presets():
+    for env_id, friction in (("pead/ThreePegAssembly-v0", 0.3), ("pead/ThreePegAssemblyHard-v0", 0.5)):
+        env = gymnasium.make(env_id)
+        assert env.unwrapped.config.physics.friction == friction
+        env.close()
+
+
+def test_make_vec_uses_the_native_vector_env():
+    env = gymnasium.make_vec("pead/ThreePegAssembly-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert isinstance(env.unwrapped, AssemblyVecEnv)
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (3, 12)
+    env.close()
+
+
+def test_vector_step_has_gymnasium_shapes_dtypes_and_info_masks(rng):
+    env = AssemblyVecEnv(num_envs=4)
+    assert env.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    obs, info = env.reset(seed=3)
+    assert obs.shape == (4, 12) and obs.dtype == np.float32
+    assert env.observation_space.contains(obs)
+    obs, rew, term, trunc, info = env.step(random_actions(rng, 4))
+    assert obs.dtype == np.float32 and rew.shape == (4,) and rew.dtype == np.float64
+    assert term.dtype == bool and trunc.dtype == bool and term.shape == trunc.shape == (4,)
+    for key in pead.envs.INFO_KEYS:
+        assert info[key].shape == (4,)
+        assert info["_" + key].dtype == bool and info["_" + key].all()
+    env.close()
+
+
+def test_reset_seed_gives_env_i_seed_plus_i():
+    vec = AssemblyVecEnv(num_envs=3)
+    single = AssemblyEnv()
+    obs, _ = vec.reset(seed=10)
+    for i in range(3):
+        o, _ = single.reset(seed=10 + i)
+        np.testing.assert_array_equal(obs[i], o)
+    again, _ = vec.reset(seed=10)
+    np.testing.assert_array_equal(obs, again)
+
+
+def _vector_vs_singles(threads: int):
+    n = 3
+    vec = AssemblyVecEnv(num_envs=n, threads=threads)
+    singles = [AssemblyEnv() for _ in range(n)]
+    rng = np.random.default_rng(5)
+    vobs, _ = vec.reset(seed=20)
+    sobs = [s.reset(seed=20 + i)[0] for i, s in enumerate(singles)]
+    live = [True] * n
+    steps = 0
+    while any(live):
+        a = random_actions(rng, n)
+        vo, vr, vt, vtr, _ = vec.step(a)
+        for i, s in enumerate(singles):
+            if not live[i]:
+                continue
+            o, r, t, tr, _ = s.step(a[i])
+            assert np.array_equal(vo[i], o) and vr[i] == r and vt[i] == t and vtr[i] == tr
+            live[i] = not (t or tr)
+        steps += 1
+    assert steps > 5
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_vector_env_equals_single_envs_bitwise(threads):
+    _vector_vs_singles(threads)
+
+
+def test_next_step_autoreset_returns_reset_obs_after_an_episode_ends():
+    env = AssemblyVecEnv(num_envs=2)
+    env.reset(seed=0)
+    zeros = np.zeros((2, 6), np.float32)
+    done = np.zeros(2, bool)
+    for _ in range(120):
+        obs, rew, term, trunc, info = env.step(zeros)
+        # The step right after a terminal one is the reset step: reward 0, z back at −1 mm ± error.
+        np.testing.assert_array_equal(info["autoreset"], done)
+        assert (rew[done] == 0).all()
+        assert (np.abs(obs[done, 2] + 1.0) <= 0.2 + 1e-6).all()
+        done = term | trunc
+    env.close()
+
+
+def test_truncation_is_not_termination_and_success_terminates():
+    env = AssemblyEnv()
+    env.reset(seed=0)
+    while True:
+        _, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+        if term or trunc:
+            break
+    assert term and not trunc and info["success"]
+
+
+def test_render_gives_an_rgb_frame():
+    env = AssemblyEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 480, 3) and frame.dtype == np.uint8
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) >= 4
