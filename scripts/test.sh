@@ -4,7 +4,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --all-targets --locked
-[ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/pip install -q --upgrade pip "maturin>=1.8,<2"
-.venv/bin/maturin develop --release -q -E test
+bash scripts/setup.sh
 .venv/bin/python -m pytest -q tests

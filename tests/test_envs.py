@@ -122,3 +122,16 @@ def test_render_gives_an_rgb_frame():
     frame = env.render()
     assert frame.shape == (240, 480, 3) and frame.dtype == np.uint8
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) >= 4
+
+
+def test_reset_with_errors_starts_from_the_given_corner_deterministically():
+    from pead import _native
+
+    err = np.array([[0.2, 0.2, 0.2, *np.radians([0.5] * 3)], [-0.2, -0.2, -0.2, *np.radians([-0.5] * 3)]])
+    sim = _native.VecSim(2)
+    a, b = sim.reset_with_errors(err), sim.reset_with_errors(err)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_allclose(a[:, :6], err + [0, 0, -1, 0, 0, 0], atol=1e-9)
+    err[1, 3] = np.nan
+    with pytest.raises(pead.ActionError, match="env 1"):
+        sim.reset_with_errors(err)

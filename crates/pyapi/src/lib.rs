@@ -226,6 +226,18 @@ impl PyVecSim {
         Ok(Array2::from_shape_fn((obs.len(), 12), |(i, j)| obs[i][j]).into_pyarray(py))
     }
 
+    /// Resets env i with the commanded-pose error `errors[i]` = [x, y, z mm, rx, ry, rz rad].
+    fn reset_with_errors<'py>(
+        &mut self,
+        py: Python<'py>,
+        errors: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let sim = self.sim()?;
+        let errs = actions_from(errors, sim.len())?;
+        let obs = py.detach(|| sim.reset_with_errors(&errs)).map_err(Error)?;
+        Ok(Array2::from_shape_fn((obs.len(), 12), |(i, j)| obs[i][j]).into_pyarray(py))
+    }
+
     /// Steps every env with its row of the (n, 6) `actions`. With `autoreset` (gymnasium's
     /// NEXT_STEP mode) an env whose episode ended on the previous call is reset instead.
     #[pyo3(signature = (actions, autoreset = true))]

@@ -55,8 +55,28 @@ fn episodes(config: &SimConfig, envs: usize, threads: usize, episodes: usize) ->
     (rate, max_pen, success as f64 / finished as f64)
 }
 
+/// Batch steps/s of `VecSim::step_autoreset` with zero actions: the same work as
+/// `benches/vec_throughput.py` does through Python.
+fn vec_only(config: &SimConfig) {
+    let envs: usize = arg("--envs", "8").parse().expect("--envs is an integer");
+    let threads: usize = arg("--threads", "1").parse().expect("--threads is an integer");
+    let steps: usize = arg("--steps", "20").parse().expect("--steps is an integer");
+    let mut sim = VecSim::new(config.clone(), envs, threads).expect("valid config");
+    sim.reset(&(0..envs as u64).collect::<Vec<_>>()).expect("seeds match");
+    let actions = vec![[0.0; 6]; envs];
+    let t = Instant::now();
+    for _ in 0..steps {
+        sim.step_autoreset(&actions).expect("finite actions");
+    }
+    let rate = (steps * envs) as f64 / t.elapsed().as_secs_f64();
+    println!("{{\"envs\":{envs},\"threads\":{threads},\"steps\":{steps},\"ctrl_steps_per_s\":{rate:.1}}}");
+}
+
 fn main() {
     let (preset, config) = config_from_args();
+    if std::env::args().any(|a| a == "--vec-only") {
+        return vec_only(&config);
+    }
     let envs: usize = arg("--envs", "8").parse().expect("--envs is an integer");
     let eps: usize = arg("--episodes", "4").parse().expect("--episodes is an integer");
 

@@ -159,15 +159,16 @@ impl SimConfig {
         Self::default()
     }
 
-    /// A harder task: dry steel (μ 0.5), twice the paper's initial error and a rotationally
-    /// stiffer robot + sensor (550 N·m/rad) for which the fixed K̂ overshoots in rotation. See
-    /// `docs/physics_eval.md` ("hard preset") for the physical reasoning and the evaluation.
+    /// A harder task: dry steel (μ 0.5), twice the paper's initial error (a worse-calibrated
+    /// fixture) and a fragile part that overloads above 20 N. The fixed K̂ overloads in about
+    /// 10 % of episodes; a stiffer rotational compliance (Δo = +0.8) succeeds in all of them.
+    /// See `docs/physics.md` ("Hard preset").
     pub fn hard() -> Self {
         let mut c = Self::default();
         c.physics.friction = 0.5;
-        c.physics.coupling_angular_stiffness_nm_per_rad = 550.0;
         c.init.position_error_mm = 0.4;
         c.init.rotation_error_rad = 1.0f64.to_radians();
+        c.episode.force_limit_n = 20.0;
         c
     }
 

@@ -82,6 +82,24 @@ impl VecSim {
         }))
     }
 
+    /// Resets env i with the given commanded-pose error `errors[i]` (mm, rad) instead of a
+    /// random one: deterministic test episodes such as the paper's ±[0.2 mm, 0.5°] corners.
+    pub fn reset_with_errors(&mut self, errors: &[Vec6]) -> Result<Vec<Observation>, SimError> {
+        self.check_len("errors", errors.len())?;
+        if let Some((env, index, &value)) = errors
+            .iter()
+            .enumerate()
+            .find_map(|(e, row)| row.iter().enumerate().find(|(_, v)| !v.is_finite()).map(|(i, v)| (e, i, v)))
+        {
+            let source = Box::new(SimError::NonFiniteAction { index, value });
+            return Err(SimError::InEnv { env, source });
+        }
+        let envs = &mut self.envs;
+        Ok(self.pool.install(|| {
+            envs.par_iter_mut().zip(errors).map(|(e, err)| e.reset_with_error(err)).collect()
+        }))
+    }
+
     /// Resets only env `i`.
     pub fn reset_one(&mut self, i: usize, seed: u64) -> Result<Observation, SimError> {
         self.check_index(i)?;

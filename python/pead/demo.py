@@ -1,0 +1,81 @@
+"""The README's main job until the trainers land: the paper's test episode (initial error
+[+0.2 mm ×3, +0.5° ×3], Fig. 7) under the fixed-K̂ compliance controller and under a constant
+Δo = +0.8, plotted in the Fig. 7 layout, plus a 20-episode summary of both.
+
+    python -m pead.demo --out runs/demo [--preset hard]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pead import AssemblyVecEnv, _native
+from pead.viz import plot_episode
+
+POLICIES = {"fixed K̂": np.zeros(6), "Δo = +0.8": np.array([0, 0, 0, 0.8, 0.8, 0.8])}
+
+
+#: The paper's Fig. 7 test error: +0.2 mm on x, y, z and +0.5° about each axis.
+FIG7_ERROR = np.array([0.2, 0.2, 0.2, *np.radians([0.5, 0.5, 0.5])])
+
+
+def corner_episode(preset: str, action: np.ndarray, error: np.ndarray = FIG7_ERROR) -> np.ndarray:
+    """(T, 12) observations of one episode from a fixed initial error under a constant action."""
+    env = _native.VecSim(1, 1, preset)
+    obs = [env.reset_with_errors(np.asarray(error, np.float64)[None])[0]]
+    a = np.asarray(action, np.float64)[None]
+    while True:
+        o, _, t, tr, _ = env.step(a, autoreset=False)
+        obs.append(o[0])
+        if t[0] or tr[0]:
+            env.close()
+            return np.stack(obs)
+
+
+def summary(preset: str, action: np.ndarray, episodes: int = 20) -> dict[str, float]:
+    env = AssemblyVecEnv(num_envs=episodes, preset=preset, threads=2)
+    env.reset(seed=1000)
+    ret = np.zeros(episodes)
+    done = np.zeros(episodes, bool)
+    success = np.zeros(episodes, bool)
+    peak_f = np.zeros(episodes)
+    acts = np.tile(action.astype(np.float32), (episodes, 1))
+    while not done.all():
+        _, r, t, tr, info = env.step(acts)
+        live = ~done
+        ret[live] += r[live]
+        success[live] |= info["success"][live]
+        peak_f[live] = info["peak_force_n"][live]
+        done |= t | tr
+    env.close()
+    return {"return": float(ret.mean()), "success": float(success.mean()), "peak_force_n": float(peak_f.mean())}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="runs/demo", help="output directory")
+    p.add_argument("--preset", default="paper", choices=["paper", "hard"])
+    args = p.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    axes = None
+    results = {}
+    for name, action in POLICIES.items():
+        axes = plot_episode(corner_episode(args.preset, action), axes=axes, label=name)
+        results[name] = summary(args.preset, action)
+    fig = np.ravel(axes)[0].figure
+    fig.suptitle(f"{args.preset}: initial error [+0.2 mm ×3, +0.5° ×3], fixed K̂ vs Δo = +0.8")
+    fig.tight_layout()
+    fig.savefig(out / "episode.png", dpi=100)
+    (out / "summary.json").write_text(json.dumps(results, indent=2))
+    for name, r in results.items():
+        print(f"{name:10s} return {r['return']:7.3f}  success {100 * r['success']:5.1f} %  peak |F| {r['peak_force_n']:6.2f} N")
+    print(f"wrote {out / 'episode.png'} and {out / 'summary.json'}")
+
+
+if __name__ == "__main__":
+    main()
