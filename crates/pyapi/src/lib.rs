@@ -102,13 +102,16 @@ fn config_keys() -> Vec<&'static str> {
     CONFIG_KEYS.to_vec()
 }
 
+/// (F, pinv(F)) as numpy arrays.
+type MappingArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// Validates a reduction matrix F (m×l, full column rank) and returns (F, pinv(F)) as arrays:
 /// reduced actions a_rd map to full ones as a_rd · pinv(F) (eq. 15).
 #[pyfunction]
 fn action_mapping<'py>(
     py: Python<'py>,
     f: PyReadonlyArray2<'py, f64>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<MappingArrays<'py>> {
     let (m, l) = (f.shape()[0], f.shape()[1]);
     let flat: Vec<f64> = f.as_array().iter().copied().collect();
     let map = ActionMapping::from_rows(m, l, &flat).map_err(SimError::from).map_err(Error)?;
@@ -117,14 +120,11 @@ fn action_mapping<'py>(
 
 /// The paper's 6×3 F (eq. 16) and its pinv, which copies [Δp, Δz, Δo] into their 6-D slots.
 #[pyfunction]
-fn paper_action_mapping<'py>(py: Python<'py>) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+fn paper_action_mapping<'py>(py: Python<'py>) -> MappingArrays<'py> {
     mapping_arrays(py, &ActionMapping::paper())
 }
 
-fn mapping_arrays<'py>(
-    py: Python<'py>,
-    map: &ActionMapping,
-) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+fn mapping_arrays<'py>(py: Python<'py>, map: &ActionMapping) -> MappingArrays<'py> {
     let to = |x: &pead_controller::DMatrix<f64>| {
         Array2::from_shape_fn((x.nrows(), x.ncols()), |(i, j)| x[(i, j)]).into_pyarray(py)
     };

@@ -90,8 +90,8 @@ fn w_usize(x: &usize) -> ConfigValue {
 fn w_vec6(x: &Vec6) -> ConfigValue {
     ConfigValue::List(x.to_vec())
 }
-fn w_points(x: &Vec<[f64; 2]>) -> ConfigValue {
-    ConfigValue::Points(x.clone())
+fn w_points(x: &[[f64; 2]]) -> ConfigValue {
+    ConfigValue::Points(x.to_vec())
 }
 
 config_keys! {
