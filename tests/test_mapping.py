@@ -23,7 +23,7 @@ def test_reduced_action_env_equals_full_env_fed_extended_actions():
     for mapping in ("paper", rng.normal(size=(6, 2))):
         red = AssemblyVecEnv(num_envs=2, action_mapping=mapping)
         full = AssemblyVecEnv(num_envs=2)
-        ext = red._mapping[1]
+        ext = red.action_mapping[1]
         seq = [rng.uniform(-0.8, 0.8, (2, ext.shape[0])).astype(np.float32) for _ in range(15)]
         assert red.single_action_space.shape == (ext.shape[0],)
         np.testing.assert_array_equal(_run(red, seq), _run(full, [a.astype(np.float64) @ ext for a in seq]))

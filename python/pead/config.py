@@ -38,6 +38,8 @@ class Geometry:
     """Square hole side, mm (paper 10)."""
     hole_depth_mm: float = _d("geometry.hole_depth_mm")
     """Hole depth, mm (paper 30)."""
+    chamfer_mm: float = _d("geometry.chamfer_mm")
+    """45° chamfer at each hole rim, mm (paper: none)."""
     block_margin_mm: float = _d("geometry.block_margin_mm")
     """Block material around the outer holes, mm."""
     floor_thickness_mm: float = _d("geometry.floor_thickness_mm")

@@ -103,16 +103,26 @@ class AssemblyVecEnv(VectorEnv):
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Steps every env; an env whose episode ended last step is reset instead."""
-        a = _as_actions(actions, self.num_envs, self.single_action_space.shape[0])
-        if self._mapping is not None:
-            a = a.astype(np.float64) @ self._mapping[1]
-        obs, reward, terminated, truncated, info = self._sim.step(a, autoreset=True)
-        self._obs = obs
+        obs, reward, terminated, truncated, info = self._native_step(actions, autoreset=True)
         infos: dict[str, Any] = {}
         for key in INFO_KEYS:
             infos[key] = info[key]
             infos["_" + key] = np.ones(self.num_envs, dtype=bool)
         return obs.astype(np.float32), reward, terminated, truncated, infos
+
+    @property
+    def action_mapping(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(F, pinv(F)) when the env takes reduced actions, else None."""
+        return self._mapping
+
+    def _native_step(self, actions: Any, autoreset: bool) -> tuple[Any, ...]:
+        """Checks and maps (n, dim) actions, then steps in Rust; float64 arrays out."""
+        a = _as_actions(actions, self.num_envs, self.single_action_space.shape[0])
+        if self._mapping is not None:
+            a = a.astype(np.float64) @ self._mapping[1]
+        out = self._sim.step(a, autoreset=autoreset)
+        self._obs = out[0]
+        return out
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One rgb_array frame per env."""
@@ -160,11 +170,7 @@ class AssemblyEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         a = np.asarray(action)
         if a.shape != self.action_space.shape:
             raise ActionError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        a = _as_actions(a[None], 1, a.shape[0])
-        if self._vec._mapping is not None:
-            a = a.astype(np.float64) @ self._vec._mapping[1]
-        obs, reward, terminated, truncated, info = self._vec._sim.step(a, autoreset=False)
-        self._vec._obs = obs
+        obs, reward, terminated, truncated, info = self._vec._native_step(a[None], autoreset=False)
         return (
             obs[0].astype(np.float32),
             float(reward[0]),

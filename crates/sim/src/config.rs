@@ -19,6 +19,8 @@ pub struct GeometryConfig {
     pub hole_side_mm: f64,
     /// Hole depth, mm (paper: 30).
     pub hole_depth_mm: f64,
+    /// 45° chamfer at each hole's rim, mm (paper: none). Guides pegs that start above the holes.
+    pub chamfer_mm: f64,
     /// Block material around the outermost holes, mm.
     pub block_margin_mm: f64,
     /// Thickness of the block floor under the holes, mm.
@@ -37,6 +39,7 @@ impl Default for GeometryConfig {
             peg_length_mm: 30.0,
             hole_side_mm: 10.0,
             hole_depth_mm: 30.0,
+            chamfer_mm: 0.0,
             block_margin_mm: 15.0,
             floor_thickness_mm: 10.0,
             peg_density_kg_m3: 7850.0,
@@ -200,6 +203,16 @@ impl SimConfig {
         positive("geometry.peg_length_mm", g.peg_length_mm)?;
         positive("geometry.hole_side_mm", g.hole_side_mm)?;
         positive("geometry.hole_depth_mm", g.hole_depth_mm)?;
+        non_negative("geometry.chamfer_mm", g.chamfer_mm)?;
+        let chamfer_max = g.block_margin_mm.min(g.hole_depth_mm);
+        if g.chamfer_mm >= chamfer_max {
+            return Err(ConfigError::OutOfRange {
+                field: "geometry.chamfer_mm".into(),
+                value: g.chamfer_mm,
+                min: 0.0,
+                max: chamfer_max,
+            });
+        }
         positive("geometry.block_margin_mm", g.block_margin_mm)?;
         positive("geometry.floor_thickness_mm", g.floor_thickness_mm)?;
         positive("geometry.peg_density_kg_m3", g.peg_density_kg_m3)?;
@@ -216,11 +229,12 @@ impl SimConfig {
         for (i, a) in g.peg_positions_mm.iter().enumerate() {
             for b in &g.peg_positions_mm[i + 1..] {
                 let gap = (a[0] - b[0]).abs().max((a[1] - b[1]).abs());
-                if gap < 2.0 * g.hole_side_mm {
+                let min_gap = 2.0 * (g.hole_side_mm + g.chamfer_mm);
+                if gap < min_gap {
                     return Err(ConfigError::OutOfRange {
                         field: format!("geometry.peg_positions_mm[{i}]"),
                         value: gap,
-                        min: 2.0 * g.hole_side_mm,
+                        min: min_gap,
                         max: f64::INFINITY,
                     });
                 }

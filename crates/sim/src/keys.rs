@@ -100,6 +100,7 @@ config_keys! {
     "geometry.peg_length_mm" => geometry.peg_length_mm: number as w_num,
     "geometry.hole_side_mm" => geometry.hole_side_mm: number as w_num,
     "geometry.hole_depth_mm" => geometry.hole_depth_mm: number as w_num,
+    "geometry.chamfer_mm" => geometry.chamfer_mm: number as w_num,
     "geometry.block_margin_mm" => geometry.block_margin_mm: number as w_num,
     "geometry.floor_thickness_mm" => geometry.floor_thickness_mm: number as w_num,
     "geometry.peg_density_kg_m3" => geometry.peg_density_kg_m3: number as w_num,

@@ -29,7 +29,7 @@ pub struct SceneInfo {
     pub local_com_m: Vector,
     /// Hole-axis positions (x, y) in the world frame, mm.
     pub hole_centres_mm: Vec<[f64; 2]>,
-    /// Number of cuboid colliders in the block.
+    /// Number of colliders in the block (cuboids and chamfered walls).
     pub block_colliders: usize,
 }
 
@@ -77,36 +77,57 @@ pub fn integration_parameters(p: &PhysicsConfig) -> IntegrationParameters {
     ip
 }
 
-/// Splits the block (top layer with square holes, plus a floor slab) into few cuboids.
+/// Splits the block (a layer with square holes, plus a floor slab) into few cuboids.
 ///
 /// Grid cells between hole edges, merged into x-strips. Every hole wall is one face of one
-/// cuboid, so no seam crosses a surface a peg slides along (seams give ghost contacts).
+/// cuboid, so no seam crosses a surface a peg slides along (seams give ghost contacts). With a
+/// chamfer of c mm the cuboids leave holes c wider on each side, and each hole side is one
+/// convex wall carrying both its chamfer and its whole wall face (`chamfer_walls_mm`): a peg
+/// sliding off the chamfer onto the wall stays on one collider.
 /// Returns (centre, half-extents) pairs in mm.
 fn block_cuboids_mm(g: &GeometryConfig, holes: &[[f64; 2]]) -> Vec<([f64; 3], [f64; 3])> {
     let h = g.hole_side_mm / 2.0;
     let m = g.block_margin_mm;
-    let mut xs = vec![];
-    let mut ys = vec![];
+    let fold = |k: usize, f: fn(f64, f64) -> f64, init: f64| holes.iter().map(|c| c[k]).fold(init, f);
+    let (x0, x1) = (fold(0, f64::min, f64::INFINITY) - h - m, fold(0, f64::max, f64::NEG_INFINITY) + h + m);
+    let (y0, y1) = (fold(1, f64::min, f64::INFINITY) - h - m, fold(1, f64::max, f64::NEG_INFINITY) + h + m);
+    let (d, c) = (g.hole_depth_mm, g.chamfer_mm);
+    let mut out = layer_cuboids_mm(holes, h + c, [x0, x1, y0, y1], -d, 0.0);
+    let t = g.floor_thickness_mm;
+    out.push((
+        [(x0 + x1) / 2.0, (y0 + y1) / 2.0, -d - t / 2.0],
+        [(x1 - x0) / 2.0, (y1 - y0) / 2.0, t / 2.0],
+    ));
+    out
+}
+
+/// The cuboids of one layer z ∈ [z0, z1] of the block `bounds` = [x0, x1, y0, y1] with square
+/// holes of half-side `h` at `holes`, mm.
+fn layer_cuboids_mm(
+    holes: &[[f64; 2]],
+    h: f64,
+    bounds: [f64; 4],
+    z0: f64,
+    z1: f64,
+) -> Vec<([f64; 3], [f64; 3])> {
+    let [x0, x1, y0, y1] = bounds;
+    let mut xs = vec![x0, x1];
+    let mut ys = vec![y0, y1];
     for c in holes {
         xs.extend([c[0] - h, c[0] + h]);
         ys.extend([c[1] - h, c[1] + h]);
     }
-    let (x0, x1) = (
-        xs.iter().cloned().fold(f64::INFINITY, f64::min) - m,
-        xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + m,
-    );
-    let (y0, y1) = (
-        ys.iter().cloned().fold(f64::INFINITY, f64::min) - m,
-        ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + m,
-    );
-    xs.extend([x0, x1]);
-    ys.extend([y0, y1]);
     for v in [&mut xs, &mut ys] {
         v.sort_by(f64::total_cmp);
         v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     }
     let in_hole = |x: f64, y: f64| holes.iter().any(|c| (x - c[0]).abs() < h && (y - c[1]).abs() < h);
-    let d = g.hole_depth_mm;
+    let cuboid = |xa: f64, xb: f64, ya: f64, yb: f64| {
+        (
+            [(xa + xb) / 2.0, (ya + yb) / 2.0, (z0 + z1) / 2.0],
+            [(xb - xa) / 2.0, (yb - ya) / 2.0, (z1 - z0) / 2.0],
+        )
+    };
     let mut out = vec![];
     for yw in ys.windows(2) {
         let yc = (yw[0] + yw[1]) / 2.0;
@@ -116,29 +137,51 @@ fn block_cuboids_mm(g: &GeometryConfig, holes: &[[f64; 2]]) -> Vec<([f64; 3], [f
             match (solid, start) {
                 (true, None) => start = Some(xw[0]),
                 (false, Some(s)) => {
-                    out.push(strip(s, xw[0], yw[0], yw[1], d));
+                    out.push(cuboid(s, xw[0], yw[0], yw[1]));
                     start = None;
                 }
                 _ => {}
             }
         }
         if let Some(s) = start {
-            out.push(strip(s, x1, yw[0], yw[1], d));
+            out.push(cuboid(s, x1, yw[0], yw[1]));
         }
     }
-    let t = g.floor_thickness_mm;
-    out.push((
-        [(x0 + x1) / 2.0, (y0 + y1) / 2.0, -d - t / 2.0],
-        [(x1 - x0) / 2.0, (y1 - y0) / 2.0, t / 2.0],
-    ));
     out
 }
 
-fn strip(xa: f64, xb: f64, ya: f64, yb: f64, depth: f64) -> ([f64; 3], [f64; 3]) {
-    (
-        [(xa + xb) / 2.0, (ya + yb) / 2.0, -depth / 2.0],
-        [(xb - xa) / 2.0, (yb - ya) / 2.0, depth / 2.0],
-    )
+/// The four walls of each chamfered hole as convex-hull vertex lists, mm: the ring between the
+/// hole and the c-wider opening, from the floor up to the 45° chamfer plane, mitred at the
+/// corners so neighbouring walls meet without overlap.
+fn chamfer_walls_mm(g: &GeometryConfig, holes: &[[f64; 2]]) -> Vec<Vec<[f64; 3]>> {
+    let (h, c, d) = (g.hole_side_mm / 2.0, g.chamfer_mm, g.hole_depth_mm);
+    let mut out = vec![];
+    if c <= 0.0 {
+        return out;
+    }
+    for centre in holes {
+        // Wedge on the +x side in hole coordinates, then rotated by k·90° about z.
+        let local = [
+            [h, -h, -d],
+            [h, h, -d],
+            [h + c, h + c, -d],
+            [h + c, -h - c, -d],
+            [h, -h, -c],
+            [h, h, -c],
+            [h + c, h + c, 0.0],
+            [h + c, -h - c, 0.0],
+        ];
+        for k in 0..4 {
+            let (cos, sin) = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][k];
+            out.push(
+                local
+                    .iter()
+                    .map(|p| [centre[0] + cos * p[0] - sin * p[1], centre[1] + sin * p[0] + cos * p[1], p[2]])
+                    .collect(),
+            );
+        }
+    }
+    out
 }
 
 fn v3_mm(a: [f64; 3]) -> Vector {
@@ -182,11 +225,19 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
 
     let block = world.insert_body(RigidBodyBuilder::fixed());
     let cuboids = block_cuboids_mm(g, &holes);
-    for (c, he) in &cuboids {
-        let col = ColliderBuilder::cuboid(he[0] * M_PER_MM, he[1] * M_PER_MM, he[2] * M_PER_MM)
-            .translation(v3_mm(*c))
-            .friction(p.friction)
-            .friction_combine_rule(CoefficientCombineRule::Min);
+    let wedges = chamfer_walls_mm(g, &holes);
+    let shapes = cuboids
+        .iter()
+        .map(|(c, he)| {
+            ColliderBuilder::cuboid(he[0] * M_PER_MM, he[1] * M_PER_MM, he[2] * M_PER_MM)
+                .translation(v3_mm(*c))
+        })
+        .chain(wedges.iter().map(|w| {
+            let pts: Vec<Vector> = w.iter().map(|p| v3_mm(*p)).collect();
+            ColliderBuilder::convex_hull(&pts).expect("a chamfered wall is a non-degenerate solid")
+        }));
+    for col in shapes {
+        let col = col.friction(p.friction).friction_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(col, Some(block));
     }
 
@@ -263,7 +314,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         mass_kg,
         local_com_m,
         hole_centres_mm: holes,
-        block_colliders: cuboids.len(),
+        block_colliders: cuboids.len() + wedges.len(),
     };
     (world, info)
 }
@@ -293,6 +344,29 @@ mod tests {
         let vol: f64 = boxes.iter().map(|(_, h)| 8.0 * h[0] * h[1] * h[2]).sum();
         let expected = 90.0 * 80.0 * 40.0 - 3.0 * 10.0 * 10.0 * 30.0;
         assert!((vol - expected).abs() < 1e-6, "{vol} vs {expected}");
+    }
+
+    #[test]
+    fn a_chamfer_leaves_a_ring_that_four_convex_walls_per_hole_fill() {
+        let g = GeometryConfig { chamfer_mm: 0.5, ..GeometryConfig::default() };
+        let holes = vec![[-25.0, -20.0], [25.0, -20.0], [-25.0, 20.0]];
+        let boxes = block_cuboids_mm(&g, &holes);
+        let solid = |x: f64, y: f64, z: f64| {
+            boxes.iter().any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
+        };
+        for h in &holes {
+            assert!(!solid(h[0] + 5.25, h[1], -15.0), "the ring is left to the convex walls");
+            assert!(solid(h[0] + 5.6, h[1], -0.25), "cuboids beyond the ring");
+        }
+        let walls = chamfer_walls_mm(&g, &holes);
+        assert_eq!(walls.len(), 12);
+        // Every wall vertex lies in its hole's ring, between the floor and the top face.
+        for (w, h) in walls.iter().zip(holes.iter().flat_map(|h| [h; 4])) {
+            for p in w {
+                let r = (p[0] - h[0]).abs().max((p[1] - h[1]).abs());
+                assert!((5.0 - 1e-9..=5.5 + 1e-9).contains(&r) && (-30.0..=0.0).contains(&p[2]), "{p:?}");
+            }
+        }
     }
 
     #[test]
