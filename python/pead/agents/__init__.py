@@ -1,0 +1,1 @@
+"""RL agents (one readable file per algorithm)."""

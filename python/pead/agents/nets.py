@@ -1,0 +1,46 @@
+"""DDPG networks as plain modules with named layers, so PEAD's weight surgery is easy to read.
+
+The actor's last layer ``out`` and the critic's action-input layer ``act_in`` are the two layers
+whose width is the action dimension (the paper's 32×3 and 3×32 matrices)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+class Actor(nn.Module):
+    """s → a: two 32-unit layers, then ``out``. ``squash="tanh"`` bounds a to ±``bound``;
+    ``"linear"`` leaves it to the env's clipping (exact PEAD extension for any F)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, bound: float, hidden: int = 32, squash: str = "tanh") -> None:
+        super().__init__()
+        self.fc1 = nn.Linear(obs_dim, hidden)
+        self.fc2 = nn.Linear(hidden, hidden)
+        self.out = nn.Linear(hidden, act_dim)
+        self.bound = bound
+        self.squash = squash
+
+    def pre_squash(self, obs: torch.Tensor) -> torch.Tensor:
+        """The head's linear output z (before tanh)."""
+        return self.out(torch.relu(self.fc2(torch.relu(self.fc1(obs)))))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        z = self.pre_squash(obs)
+        return self.bound * torch.tanh(z) if self.squash == "tanh" else z
+
+
+class Critic(nn.Module):
+    """(s, a) → Q: the state and the action enter through separate layers (``obs_in``,
+    ``act_in``: the paper's 3×32 action input) that are summed, then one hidden layer."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: int = 32) -> None:
+        super().__init__()
+        self.obs_in = nn.Linear(obs_dim, hidden)
+        self.act_in = nn.Linear(act_dim, hidden, bias=False)
+        self.fc2 = nn.Linear(hidden, hidden)
+        self.q = nn.Linear(hidden, 1)
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        h = torch.relu(self.obs_in(obs) + self.act_in(act))
+        return self.q(torch.relu(self.fc2(h))).squeeze(-1)

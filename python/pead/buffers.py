@@ -1,0 +1,48 @@
+"""Replay buffer shared by the off-policy agents (SB3 ``common/buffers.py`` idea, flat)."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Batch(NamedTuple):
+    """A sampled minibatch (float32 arrays; ``done`` is 1.0 only for true terminations)."""
+
+    obs: np.ndarray
+    act: np.ndarray
+    rew: np.ndarray
+    next_obs: np.ndarray
+    done: np.ndarray
+
+
+class ReplayBuffer:
+    """Fixed-capacity FIFO of transitions. Truncated episodes store done = 0 (bootstrapped)."""
+
+    def __init__(self, capacity: int, obs_dim: int, act_dim: int, seed: int = 0) -> None:
+        self.obs = np.zeros((capacity, obs_dim), np.float32)
+        self.act = np.zeros((capacity, act_dim), np.float32)
+        self.rew = np.zeros(capacity, np.float32)
+        self.next_obs = np.zeros((capacity, obs_dim), np.float32)
+        self.done = np.zeros(capacity, np.float32)
+        self.capacity, self.size, self.pos = capacity, 0, 0
+        self.rng = np.random.default_rng(seed)
+
+    def add(self, obs: np.ndarray, act: np.ndarray, rew: np.ndarray, next_obs: np.ndarray, done: np.ndarray) -> None:
+        """Adds a batch of transitions (one per row)."""
+        for i in range(len(obs)):
+            j = self.pos
+            self.obs[j], self.act[j], self.rew[j] = obs[i], act[i], rew[i]
+            self.next_obs[j], self.done[j] = next_obs[i], done[i]
+            self.pos = (self.pos + 1) % self.capacity
+            self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, n: int) -> Batch:
+        """Uniform minibatch of n transitions."""
+        idx = self.rng.integers(0, self.size, n)
+        return Batch(self.obs[idx], self.act[idx], self.rew[idx], self.next_obs[idx], self.done[idx])
+
+    def map_actions(self, ext: np.ndarray) -> None:
+        """Re-expresses every stored action a_rd as a_rd·E (PEAD extension of the memory)."""
+        self.act = (self.act @ np.asarray(ext, np.float32)).astype(np.float32)
