@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The main job, from a fresh clone: build pead, run the paper's test episode with the fixed-K̂
-# controller and a constant-gain alternative, write runs/demo/episode.png and a summary.
+# The main job, from a fresh clone: build pead, then a short PEAD-DDPG training on the paper
+# task (3-D actions, extended to 6-D halfway) that writes runs/demo/reward.png + progress.csv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-.venv/bin/python -m pead.demo --out runs/demo "$@"
+.venv/bin/pead demo --out runs/demo "$@"

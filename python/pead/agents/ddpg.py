@@ -111,3 +111,95 @@ class DDPGAgent:
         self.buffer.map_actions(ext)
         self.noise_mean, self.noise_std = pead_extend.extend_gaussian_noise(self.noise_mean, self.noise_std, ext)
         self._make_optimizers()
+
+
+#: Fixed observation scale so the 32-unit networks see O(1) inputs: pose mm, z over the 30 mm
+#: travel, rotations over 10 mrad, forces over 10 N, moments over 1 N·m.
+OBS_SCALE = np.array([1, 1, 30, 0.01, 0.01, 0.01, 10, 10, 10, 1, 1, 1], np.float32)
+
+
+@dataclass
+class TrainConfig:
+    """One DDPG training run."""
+
+    mode: str = "pead"
+    """"6d", "3d" (the paper's reduced space, eq. 16) or "pead" (3-D, then extended to 6-D)."""
+    extend_at: int = 150
+    """PEAD: episode after which the networks are extended (paper: 150 for DDPG)."""
+    episodes: int = 300
+    """Episodes to train."""
+    num_envs: int = 4
+    """Parallel environments (stepped together in Rust)."""
+    threads: int = 2
+    """Rust worker threads."""
+    seed: int = 0
+    """Seed of torch, numpy and the environments."""
+    preset: str = "paper"
+    """Task preset: "paper" or "hard"."""
+    out: str = "runs/ddpg"
+    """Run directory: progress.csv, reward.png, config.json."""
+    device: str = "cpu"
+    """torch device: "cpu", "cuda" or "auto"."""
+
+
+def train(tc: TrainConfig, cfg: DDPGConfig | None = None) -> list[dict]:
+    """Trains DDPG in ``tc.mode``; returns the per-episode rows also written to progress.csv."""
+    import json
+    import time
+    from dataclasses import asdict
+    from pathlib import Path
+
+    from pead import _native
+    from pead.envs import AssemblyVecEnv
+    from pead.logging_utils import ProgressLog, plot_rewards
+
+    if tc.mode not in ("6d", "3d", "pead"):
+        raise ValueError(f"mode must be 6d, 3d or pead, got {tc.mode!r}")
+    cfg = cfg or DDPGConfig()
+    device = ("cuda" if torch.cuda.is_available() else "cpu") if tc.device == "auto" else tc.device
+    out = Path(tc.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps({"train": asdict(tc), "ddpg": asdict(cfg)}, indent=2))
+    f, ext = _native.paper_action_mapping()
+    env = AssemblyVecEnv(num_envs=tc.num_envs, preset=tc.preset, threads=tc.threads)
+    bound = float(env.single_action_space.high[0])
+    agent = DDPGAgent(12, 6 if tc.mode == "6d" else 3, bound, cfg, tc.seed, device=device)
+    log = ProgressLog(out)
+    obs, _ = env.reset(seed=tc.seed)
+    obs = obs / OBS_SCALE
+    n = tc.num_envs
+    ep_ret = np.zeros(n)
+    done_prev = np.zeros(n, bool)
+    finished = 0
+    opt_time = ext_time = 0.0
+    t0 = time.perf_counter()
+    while finished < tc.episodes:
+        a = agent.act(obs)
+        a_full = a if agent.act_dim == 6 else a @ ext
+        nxt, rew, term, trunc, info = env.step(a_full.astype(np.float32))
+        nxt = nxt / OBS_SCALE
+        live = ~info["autoreset"]  # NEXT_STEP: the reset step is not a transition
+        agent.buffer.add(obs[live], a[live], rew[live], nxt[live], term[live].astype(np.float32))
+        ep_ret[live] += rew[live]
+        for i in np.flatnonzero(live & (term | trunc)):
+            finished += 1
+            log.log(episode=finished, reward=ep_ret[i], success=bool(info["success"][i]),
+                    peak_force_n=info["peak_force_n"][i], peak_moment_nm=info["peak_moment_nm"][i],
+                    action_dim=agent.act_dim, wall_time_s=time.perf_counter() - t0, opt_time_s=opt_time,
+                    extension_time_s=ext_time)
+            ep_ret[i] = 0.0
+            if tc.mode == "pead" and finished == tc.extend_at and agent.act_dim == 3:
+                te = time.perf_counter()
+                agent.extend(f, ext)
+                ext_time += time.perf_counter() - te
+        if finished >= cfg.learning_starts_episode and agent.buffer.size >= cfg.batch_size:
+            tu = time.perf_counter()
+            for _ in range(int(live.sum())):
+                agent.update(agent.buffer.sample(cfg.batch_size))
+            opt_time += time.perf_counter() - tu
+        obs, done_prev = nxt, term | trunc
+    env.close()
+    log.close()
+    plot_rewards(log.rows, out / "reward.png", f"DDPG {tc.mode} ({tc.preset}, seed {tc.seed})",
+                 tc.extend_at if tc.mode == "pead" else None)
+    return log.rows

@@ -1,8 +1,8 @@
-"""The README's main job until the trainers land: the paper's test episode (initial error
+"""The paper's test episode (initial error
 [+0.2 mm ×3, +0.5° ×3], Fig. 7) under the fixed-K̂ compliance controller and under a constant
 Δo = +0.8, plotted in the Fig. 7 layout, plus a 20-episode summary of both.
 
-    python -m pead.demo --out runs/demo [--preset hard]
+    python -m pead.fig7 --out runs/fig7 [--preset hard]
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def summary(preset: str, action: np.ndarray, episodes: int = 20) -> dict[str, fl
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="runs/demo", help="output directory")
+    p.add_argument("--out", default="runs/fig7", help="output directory")
     p.add_argument("--preset", default="paper", choices=["paper", "hard"])
     args = p.parse_args()
     out = Path(args.out)

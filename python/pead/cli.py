@@ -1,0 +1,47 @@
+"""The ``pead`` command: ``pead train`` (DDPG in 6d / 3d / pead mode) and ``pead demo``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import fields
+
+import numpy as np
+
+
+def _add_dataclass_args(p: argparse.ArgumentParser, cls: type) -> None:
+    for f in fields(cls):
+        default = f.default
+        p.add_argument(f"--{f.name.replace('_', '-')}", type=type(default), default=default,
+                       help=f"(default: {default})")
+
+
+def main(argv: list[str] | None = None) -> int:
+    from pead.agents.ddpg import TrainConfig, train
+
+    parser = argparse.ArgumentParser(prog="pead", description="Simulate and train PEAD assembly policies.")
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    tr = sub.add_parser("train", help="train DDPG in 6d, 3d or pead mode; writes progress.csv and reward.png")
+    tr.add_argument("--algo", default="ddpg", choices=["ddpg"], help="algorithm (PPO: not yet)")
+    _add_dataclass_args(tr, TrainConfig)
+    demo = sub.add_parser("demo", help="a short PEAD-DDPG run on the paper task (about a minute)")
+    demo.add_argument("--out", default="runs/demo")
+    demo.add_argument("--episodes", type=int, default=80)
+    demo.add_argument("--extend-at", type=int, default=40)
+    args = parser.parse_args(argv)
+
+    if args.cmd == "train":
+        tc = TrainConfig(**{f.name: getattr(args, f.name) for f in fields(TrainConfig)})
+    else:
+        tc = TrainConfig(mode="pead", episodes=args.episodes, extend_at=args.extend_at, out=args.out)
+    rows = train(tc)
+    last = rows[-max(1, len(rows) // 10):]
+    print(f"{len(rows)} episodes in {rows[-1]['wall_time_s']:.1f} s "
+          f"(optimisation {rows[-1]['opt_time_s']:.1f} s); last 10 %: reward "
+          f"{np.mean([r['reward'] for r in last]):.3f}, success {100 * np.mean([r['success'] for r in last]):.0f} %")
+    print(f"wrote {tc.out}/progress.csv and {tc.out}/reward.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
