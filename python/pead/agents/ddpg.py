@@ -99,6 +99,26 @@ class DDPGAgent:
                     tp.lerp_(p, self.cfg.tau)
         return {"losses/qf_loss": q_loss.item(), "losses/actor_loss": pi_loss.item()}
 
+    def state_dict(self) -> dict:
+        """Networks, targets, optimizers and noise as tensors (see ``pead.checkpoint``)."""
+        return {
+            "act_dim": self.act_dim,
+            "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(), "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
+            "noise_mean": torch.as_tensor(self.noise_mean), "noise_std": torch.as_tensor(self.noise_std),
+        }
+
+    def load_state_dict(self, state: dict, f: np.ndarray | None = None, ext: np.ndarray | None = None) -> None:
+        """Restores ``state_dict()``; a 6-D state into a 3-D agent extends it first (needs F)."""
+        if state["act_dim"] != self.act_dim:
+            if f is None or ext is None:
+                raise ValueError("checkpoint action dim differs: pass the mapping F to extend first")
+            self.extend(f, ext)
+        for name in ("actor", "critic", "actor_target", "critic_target", "actor_opt", "critic_opt"):
+            getattr(self, name).load_state_dict(state[name])
+        self.noise_mean, self.noise_std = state["noise_mean"].numpy(), state["noise_std"].numpy()
+
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
         """PEAD: extend online and target actor/critic, the replay buffer's actions and the
         exploration noise from l to m action dimensions. Adam is rebuilt: its second moments
@@ -200,6 +220,9 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None) -> list[dict]:
         obs, done_prev = nxt, term | trunc
     env.close()
     log.close()
+    from pead.checkpoint import save_checkpoint
+
+    save_checkpoint(out / "checkpoint.pt", {"agent": agent.state_dict(), "episodes": finished})
     plot_rewards(log.rows, out / "reward.png", f"DDPG {tc.mode} ({tc.preset}, seed {tc.seed})",
                  tc.extend_at if tc.mode == "pead" else None)
     return log.rows

@@ -1,0 +1,33 @@
+"""Checkpoints that cannot run code: tensors and plain values only, loaded with
+``torch.load(weights_only=True)``, written atomically (temp file + rename) so a run killed
+mid-write keeps its previous checkpoint."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+
+def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:
+    """Writes ``state`` (nested dicts of tensors, numbers, strings, lists) atomically."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            torch.save(state, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Loads a checkpoint; a file holding arbitrary pickled objects is refused, not executed."""
+    return torch.load(Path(path), map_location="cpu", weights_only=True)
