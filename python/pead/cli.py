@@ -17,12 +17,13 @@ def _add_dataclass_args(p: argparse.ArgumentParser, cls: type) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from pead.agents.ddpg import TrainConfig, train
+    from pead.agents import ddpg, ppo
+    from pead.agents.ddpg import TrainConfig
 
     parser = argparse.ArgumentParser(prog="pead", description="Simulate and train PEAD assembly policies.")
     sub = parser.add_subparsers(dest="cmd", required=True)
     tr = sub.add_parser("train", help="train DDPG in 6d, 3d or pead mode; writes progress.csv and reward.png")
-    tr.add_argument("--algo", default="ddpg", choices=["ddpg"], help="algorithm (PPO: not yet)")
+    tr.add_argument("--algo", default="ddpg", choices=["ddpg", "ppo"], help="algorithm")
     _add_dataclass_args(tr, TrainConfig)
     demo = sub.add_parser("demo", help="a short PEAD-DDPG run on the paper task (about a minute)")
     demo.add_argument("--out", default="runs/demo")
@@ -34,7 +35,8 @@ def main(argv: list[str] | None = None) -> int:
         tc = TrainConfig(**{f.name: getattr(args, f.name) for f in fields(TrainConfig)})
     else:
         tc = TrainConfig(mode="pead", episodes=args.episodes, extend_at=args.extend_at, out=args.out)
-    rows = train(tc)
+    trainer = ppo.train if getattr(args, "algo", "ddpg") == "ppo" else ddpg.train
+    rows = trainer(tc)
     last = rows[-max(1, len(rows) // 10):]
     print(f"{len(rows)} episodes in {rows[-1]['wall_time_s']:.1f} s "
           f"(optimisation {rows[-1]['opt_time_s']:.1f} s); last 10 %: reward "

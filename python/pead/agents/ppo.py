@@ -1,0 +1,229 @@
+"""PPO (Schulman et al.) with the paper's settings and PEAD extension of its Gaussian policy.
+
+One file, cleanrl style. The policy's mean and log-std come from two dense heads (``mu``,
+``log_std``: the paper's 64×3 layers); an old actor samples the memory and is synced to the
+online actor after each round of updates, when the memory is cleared. PEAD extends both heads
+of both actors right after a sync, before the next memory is sampled (paper III-C-2), so no
+memory needs mapping."""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from pead import extend as pead_extend
+
+
+@dataclass
+class PPOConfig:
+    """PPO hyperparameters; paper values where the paper gives them (section IV-B)."""
+
+    actor_lr: float = 1e-4
+    """Actor learning rate (paper 1e-4)."""
+    critic_lr: float = 1e-3
+    """Critic learning rate (paper 1e-3)."""
+    hidden: int = 64
+    """Hidden width (paper: 64)."""
+    rollout_steps: int = 64
+    """Steps per env in one memory (paper silent)."""
+    epochs: int = 10
+    """Passes over a memory before the old actor is synced (paper silent)."""
+    minibatch: int = 64
+    """Minibatch size (paper silent)."""
+    clip: float = 0.2
+    """PPO clip range (paper silent; standard)."""
+    gamma: float = 0.99
+    """Discount (paper silent)."""
+    gae_lambda: float = 0.95
+    """GAE λ (paper silent)."""
+    init_log_std: float = -1.0
+    """Initial log-std bias of the policy (σ ≈ 0.37 in action units)."""
+
+
+class GaussianActor(nn.Module):
+    """s → N(mu(s), exp(log_std(s))²): two 64-unit layers, then the ``mu`` and ``log_std`` heads."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: int, init_log_std: float) -> None:
+        super().__init__()
+        self.fc1 = nn.Linear(obs_dim, hidden)
+        self.fc2 = nn.Linear(hidden, hidden)
+        self.mu = nn.Linear(hidden, act_dim)
+        self.log_std = nn.Linear(hidden, act_dim)
+        with torch.no_grad():
+            self.log_std.weight.mul_(0.01)
+            self.log_std.bias.fill_(init_log_std)
+
+    def forward(self, obs: torch.Tensor) -> torch.distributions.Normal:
+        h = torch.tanh(self.fc2(torch.tanh(self.fc1(obs))))
+        return torch.distributions.Normal(self.mu(h), self.log_std(h).clamp(-5, 1).exp())
+
+
+class ValueNet(nn.Module):
+    """s → V(s); its input is the state only, so PEAD leaves it unchanged."""
+
+    def __init__(self, obs_dim: int, hidden: int) -> None:
+        super().__init__()
+        self.fc1 = nn.Linear(obs_dim, hidden)
+        self.fc2 = nn.Linear(hidden, hidden)
+        self.v = nn.Linear(hidden, 1)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.v(torch.tanh(self.fc2(torch.tanh(self.fc1(obs))))).squeeze(-1)
+
+
+class PPOAgent:
+    """Online actor, old actor, critic and their optimizers."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: PPOConfig, seed: int = 0, device: str = "cpu") -> None:
+        torch.manual_seed(seed)
+        self.cfg, self.device = cfg, device
+        self.actor = GaussianActor(obs_dim, act_dim, cfg.hidden, cfg.init_log_std).to(device)
+        self.old_actor = copy.deepcopy(self.actor)
+        self.critic = ValueNet(obs_dim, cfg.hidden).to(device)
+        self._make_optimizers()
+
+    def _make_optimizers(self) -> None:
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=self.cfg.critic_lr)
+
+    @property
+    def act_dim(self) -> int:
+        """Current action dimension."""
+        return self.actor.mu.out_features
+
+    @torch.no_grad()
+    def sample(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Actions and their log-probabilities under the old actor (the memory's policy)."""
+        dist = self.old_actor(torch.as_tensor(obs, dtype=torch.float32, device=self.device))
+        a = dist.sample()
+        return a.cpu().numpy(), dist.log_prob(a).sum(-1).cpu().numpy()
+
+    @torch.no_grad()
+    def value(self, obs: np.ndarray) -> np.ndarray:
+        """V(s) for a batch."""
+        return self.critic(torch.as_tensor(obs, dtype=torch.float32, device=self.device)).cpu().numpy()
+
+    def update(self, obs: np.ndarray, act: np.ndarray, logp: np.ndarray, adv: np.ndarray, ret: np.ndarray,
+               rng: np.random.Generator) -> dict[str, float]:
+        """``epochs`` passes of clipped-surrogate and value minibatch steps, then syncs the old actor."""
+        t = lambda x: torch.as_tensor(x, dtype=torch.float32, device=self.device)  # noqa: E731
+        obs_t, act_t, logp_t, ret_t = t(obs), t(act), t(logp), t(ret)
+        adv_t = t((adv - adv.mean()) / (adv.std() + 1e-8))
+        pi_loss = v_loss = torch.zeros(())
+        for _ in range(self.cfg.epochs):
+            for idx in np.array_split(rng.permutation(len(obs)), max(1, len(obs) // self.cfg.minibatch)):
+                dist = self.actor(obs_t[idx])
+                ratio = (dist.log_prob(act_t[idx]).sum(-1) - logp_t[idx]).exp()
+                clipped = ratio.clamp(1 - self.cfg.clip, 1 + self.cfg.clip)
+                pi_loss = -torch.min(ratio * adv_t[idx], clipped * adv_t[idx]).mean()
+                self.actor_opt.zero_grad()
+                pi_loss.backward()
+                self.actor_opt.step()
+                v_loss = ((self.critic(obs_t[idx]) - ret_t[idx]) ** 2).mean()
+                self.critic_opt.zero_grad()
+                v_loss.backward()
+                self.critic_opt.step()
+        self.old_actor.load_state_dict(self.actor.state_dict())
+        return {"losses/policy_loss": pi_loss.item(), "losses/value_loss": v_loss.item()}
+
+    def extend(self, ext: np.ndarray) -> None:
+        """PEAD: both heads of online and old actor, W·pinv(F) → W (eq. 18). The mean is exact
+        for any F; the log-std head gets the same map, which for the paper's F copies each
+        reduced σ into its slots. Called right after a sync, so old == online stays true.
+        Adam is rebuilt (see ``DDPGAgent.extend``)."""
+        for actor in (self.actor, self.old_actor):
+            actor.mu = pead_extend.extend_output_layer(actor.mu, ext)
+            actor.log_std = pead_extend.extend_output_layer(actor.log_std, ext)
+        self._make_optimizers()
+
+
+def gae(rew: np.ndarray, val: np.ndarray, next_val: np.ndarray, term: np.ndarray, end: np.ndarray,
+        valid: np.ndarray, gamma: float, lam: float) -> np.ndarray:
+    """GAE over a (T, n) memory. Terminations cut the bootstrap; truncations (and the memory's
+    end) bootstrap from V(next obs); invalid rows (NEXT_STEP reset steps) hold no transition
+    and the chain never crosses them, since every episode end is followed by one."""
+    adv = np.zeros_like(rew)
+    last = np.zeros(rew.shape[1])
+    for t in range(len(rew) - 1, -1, -1):
+        delta = rew[t] + gamma * (1.0 - term[t]) * next_val[t] - val[t]
+        last = np.where(valid[t], delta + gamma * lam * (1.0 - end[t]) * last, 0.0)
+        adv[t] = last
+    return adv
+
+
+def train(tc, cfg: PPOConfig | None = None) -> list[dict]:
+    """Trains PPO in ``tc.mode`` (a ``pead.agents.ddpg.TrainConfig``); returns the episode rows."""
+    import json
+    from pathlib import Path
+
+    from pead import _native
+    from pead.agents.ddpg import OBS_SCALE
+    from pead.checkpoint import save_checkpoint
+    from pead.envs import AssemblyVecEnv
+    from pead.logging_utils import ProgressLog, plot_rewards
+
+    if tc.mode not in ("6d", "3d", "pead"):
+        raise ValueError(f"mode must be 6d, 3d or pead, got {tc.mode!r}")
+    cfg = cfg or PPOConfig()
+    out = Path(tc.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps({"train": asdict(tc), "ppo": asdict(cfg)}, indent=2))
+    _, ext = _native.paper_action_mapping()
+    env = AssemblyVecEnv(num_envs=tc.num_envs, preset=tc.preset, threads=tc.threads)
+    agent = PPOAgent(12, 6 if tc.mode == "6d" else 3, cfg, tc.seed)
+    rng = np.random.default_rng(tc.seed)
+    log = ProgressLog(out)
+    n, T = tc.num_envs, cfg.rollout_steps
+    obs = env.reset(seed=tc.seed)[0] / OBS_SCALE
+    ep_ret = np.zeros(n)
+    finished = 0
+    opt_time = ext_time = 0.0
+    t0 = time.perf_counter()
+    while finished < tc.episodes:
+        if tc.mode == "pead" and finished >= tc.extend_at and agent.act_dim == 3:
+            te = time.perf_counter()
+            agent.extend(ext)
+            ext_time += time.perf_counter() - te
+        d = agent.act_dim
+        m = {k: np.zeros((T, n) + s, np.float32) for k, s in
+             (("obs", (12,)), ("next", (12,)), ("act", (d,)), ("logp", ()), ("rew", ()), ("term", ()),
+              ("end", ()), ("valid", ()))}
+        for t in range(T):
+            a, logp = agent.sample(obs)
+            a_full = a if d == 6 else a @ ext
+            nxt, rew, term, trunc, info = env.step(a_full.astype(np.float32))
+            nxt = nxt / OBS_SCALE
+            live = ~info["autoreset"]
+            for k, v in (("obs", obs), ("next", nxt), ("act", a), ("logp", logp), ("rew", rew),
+                         ("term", term), ("end", term | trunc), ("valid", live)):
+                m[k][t] = v
+            ep_ret[live] += rew[live]
+            for i in np.flatnonzero(live & (term | trunc)):
+                finished += 1
+                log.log(episode=finished, reward=ep_ret[i], success=bool(info["success"][i]),
+                        peak_force_n=info["peak_force_n"][i], peak_moment_nm=info["peak_moment_nm"][i],
+                        action_dim=d, wall_time_s=time.perf_counter() - t0, opt_time_s=opt_time,
+                        extension_time_s=ext_time)
+                ep_ret[i] = 0.0
+            obs = nxt
+        tu = time.perf_counter()
+        flat = lambda k: m[k].reshape((T * n,) + m[k].shape[2:])  # noqa: E731
+        val = agent.value(flat("obs")).reshape(T, n)
+        next_val = agent.value(flat("next")).reshape(T, n)
+        adv = gae(m["rew"], val, next_val, m["term"], m["end"], m["valid"].astype(bool), cfg.gamma, cfg.gae_lambda)
+        keep = flat("valid").astype(bool)
+        agent.update(flat("obs")[keep], flat("act")[keep], flat("logp")[keep], adv.reshape(-1)[keep],
+                     (adv + val).reshape(-1)[keep], rng)
+        opt_time += time.perf_counter() - tu
+    env.close()
+    log.close()
+    save_checkpoint(out / "checkpoint.pt", {"actor": agent.actor.state_dict(), "critic": agent.critic.state_dict(),
+                                            "act_dim": agent.act_dim, "episodes": finished})
+    plot_rewards(log.rows, out / "reward.png", f"PPO {tc.mode} ({tc.preset}, seed {tc.seed})",
+                 tc.extend_at if tc.mode == "pead" else None)
+    return log.rows

@@ -1,0 +1,64 @@
+"""PPO: GAE handles terminations, truncations and reset rows; PEAD extends both heads of both
+actors exactly; every mode trains."""
+
+import numpy as np
+import pytest
+import torch
+
+from pead import _native
+from pead.agents.ddpg import TrainConfig
+from pead.agents.ppo import PPOAgent, PPOConfig, gae, train
+
+
+def test_gae_cuts_at_terminations_bootstraps_truncations_and_skips_reset_rows():
+    # One env: t0 normal, t1 truncated, t2 reset row, t3 terminated.
+    rew = np.array([[1.0], [1.0], [0.0], [1.0]])
+    val = np.array([[0.5], [0.5], [9.0], [0.5]])
+    nxt = np.array([[0.5], [2.0], [9.0], [7.0]])
+    term = np.array([[0.0], [0.0], [0.0], [1.0]])
+    end = np.array([[0.0], [1.0], [0.0], [1.0]])
+    valid = np.array([[True], [True], [False], [True]])
+    adv = gae(rew, val, nxt, term, end, valid, gamma=0.9, lam=0.5)
+    d1 = 1.0 + 0.9 * 2.0 - 0.5  # truncation: bootstrapped from V(final obs)
+    assert adv[3, 0] == pytest.approx(1.0 - 0.5)  # termination: no bootstrap
+    assert adv[2, 0] == 0.0
+    assert adv[1, 0] == pytest.approx(d1)  # the chain stops at the episode end
+    assert adv[0, 0] == pytest.approx((1.0 + 0.9 * 0.5 - 0.5) + 0.9 * 0.5 * d1)
+
+
+def test_ppo_extension_maps_both_heads_of_both_actors():
+    agent = PPOAgent(12, 3, PPOConfig(), seed=0)
+    with torch.no_grad():
+        for p in agent.actor.parameters():
+            p.add_(0.1 * torch.randn_like(p))
+    agent.old_actor.load_state_dict(agent.actor.state_dict())  # a sync, as before extension
+    s = torch.randn(256, 12)
+    rng = np.random.default_rng(0)
+    ext = _native.paper_action_mapping()[1]
+    E = torch.as_tensor(ext, dtype=torch.float32)
+    with torch.no_grad():
+        d0 = agent.actor(s)
+    agent.extend(ext)
+    assert agent.act_dim == 6
+    with torch.no_grad():
+        for actor in (agent.actor, agent.old_actor):
+            d = actor(s)
+            torch.testing.assert_close(d.mean, d0.mean @ E, atol=1e-6, rtol=0)
+            torch.testing.assert_close(d.stddev, d0.stddev @ E, atol=1e-6, rtol=0)
+    # The mean head is exact for a general F too.
+    f2, ext2 = _native.action_mapping(rng.normal(size=(6, 3)))
+    b = PPOAgent(12, 3, PPOConfig(), seed=1)
+    with torch.no_grad():
+        m0 = b.actor(s).mean
+    b.extend(ext2)
+    with torch.no_grad():
+        torch.testing.assert_close(b.actor(s).mean, m0 @ torch.as_tensor(ext2, dtype=torch.float32), atol=1e-5, rtol=0)
+
+
+@pytest.mark.parametrize("mode, dims", [("6d", {6}), ("3d", {3}), ("pead", {3, 6})])
+def test_every_ppo_mode_trains(tmp_path, mode, dims):
+    tc = TrainConfig(mode=mode, episodes=6, extend_at=2, num_envs=2, threads=1, out=str(tmp_path))
+    rows = train(tc, PPOConfig(rollout_steps=64, epochs=2))
+    assert {r["action_dim"] for r in rows} == dims
+    assert all(np.isfinite(r["reward"]) for r in rows)
+    assert (tmp_path / "reward.png").exists() and (tmp_path / "checkpoint.pt").exists()
