@@ -27,3 +27,15 @@ def test_every_mode_trains_logs_and_plots(tmp_path, mode, dims):
 def test_unknown_mode_is_rejected(tmp_path):
     with pytest.raises(ValueError, match="mode"):
         train(TrainConfig(mode="9d", out=str(tmp_path)))
+
+
+def test_eval_compares_a_trained_run_with_fixed_k_hat_on_the_same_seeds(tmp_path):
+    from pead.evaluation import compare
+
+    train(TrainConfig(mode="pead", episodes=4, extend_at=2, num_envs=2, threads=1, out=str(tmp_path)),
+          DDPGConfig(learning_starts_episode=1, batch_size=16))
+    res = compare(tmp_path, episodes=4)
+    assert set(res) == {"trained", "fixed_k_hat", "untrained"}
+    for r in res.values():
+        assert r["episodes"] == 4 and 0.0 <= r["success"] <= 1.0 and np.isfinite(r["reward"])
+    assert (tmp_path / "eval.json").exists()

@@ -29,7 +29,21 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--out", default="runs/demo")
     demo.add_argument("--episodes", type=int, default=80)
     demo.add_argument("--extend-at", type=int, default=40)
+    ev = sub.add_parser("eval", help="a DDPG run vs fixed K̂ and an untrained actor on held-out seeds")
+    ev.add_argument("run_dir", help="run directory holding checkpoint.pt")
+    ev.add_argument("--preset", default="paper", choices=["paper", "hard"])
+    ev.add_argument("--episodes", type=int, default=100)
     args = parser.parse_args(argv)
+
+    if args.cmd == "eval":
+        from pead.evaluation import compare
+
+        res = compare(args.run_dir, args.preset, args.episodes)
+        print(f"{'policy':12s} {'reward':>8s} {'success':>8s} {'peak|F| N':>10s} {'peak|M| N·m':>12s} {'steps':>6s}")
+        for name, r in res.items():
+            print(f"{name:12s} {r['reward']:8.3f} {100 * r['success']:7.1f}% {r['peak_force_n']:10.2f} "
+                  f"{r['peak_moment_nm']:12.3f} {r['steps']:6.1f}")
+        return 0
 
     if args.cmd == "train":
         tc = TrainConfig(**{f.name: getattr(args, f.name) for f in fields(TrainConfig)})
