@@ -1,0 +1,51 @@
+"""DDPG update throughput and the wall-clock of one default PEAD-DDPG run (300 episodes,
+extension at 150, 4 envs), ending with one JSON line: ``ddpg_updates_per_s``,
+``pead_ddpg_run_s``, ``pead_ddpg_opt_s``.
+
+    .venv/bin/python benches/train_ddpg.py [--episodes 300]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+
+import numpy as np
+
+from pead.agents.ddpg import DDPGAgent, DDPGConfig, TrainConfig, train
+
+
+def updates_per_s(n: int = 2000) -> float:
+    agent = DDPGAgent(12, 6, 0.8, DDPGConfig(buffer_size=10_000), seed=0)
+    rng = np.random.default_rng(0)
+    m = 5000
+    agent.buffer.add(rng.normal(size=(m, 12)), rng.uniform(-0.8, 0.8, (m, 6)), rng.normal(size=m),
+                     rng.normal(size=(m, 12)), np.zeros(m))
+    for _ in range(50):
+        agent.update(agent.buffer.sample(64))
+    t = time.perf_counter()
+    for _ in range(n):
+        agent.update(agent.buffer.sample(64))
+    return n / (time.perf_counter() - t)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--episodes", type=int, default=300)
+    args = p.parse_args()
+    ups = updates_per_s()
+    print(f"DDPG updates (batch 64, 32-unit nets, CPU): {ups:.0f}/s")
+    with tempfile.TemporaryDirectory() as d:
+        t = time.perf_counter()
+        rows = train(TrainConfig(mode="pead", episodes=args.episodes, extend_at=args.episodes // 2, out=d))
+        wall = time.perf_counter() - t
+    opt = rows[-1]["opt_time_s"]
+    print(f"PEAD-DDPG, {args.episodes} episodes: {wall:.1f} s wall, {opt:.1f} s optimisation")
+    print(json.dumps({"ddpg_updates_per_s": round(ups, 1), "pead_ddpg_run_s": round(wall, 2),
+                      "pead_ddpg_opt_s": round(opt, 2), "episodes": args.episodes}))
+
+
+if __name__ == "__main__":
+    main()
