@@ -29,6 +29,11 @@ class ProgressLog:
         self._file.flush()
         self.rows.append(row)
 
+    def episode(self, number: int, reward: float, info: dict[str, Any], i: int, **times: Any) -> None:
+        """Logs env i's episode that ended this step, reading success and peaks from ``info``."""
+        self.log(episode=number, reward=reward, success=bool(info["success"][i]),
+                 peak_force_n=info["peak_force_n"][i], peak_moment_nm=info["peak_moment_nm"][i], **times)
+
     def close(self) -> None:
         self._file.close()
 

@@ -189,7 +189,6 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None) -> list[dict]:
     obs = obs / OBS_SCALE
     n = tc.num_envs
     ep_ret = np.zeros(n)
-    done_prev = np.zeros(n, bool)
     finished = 0
     opt_time = ext_time = 0.0
     t0 = time.perf_counter()
@@ -203,10 +202,8 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None) -> list[dict]:
         ep_ret[live] += rew[live]
         for i in np.flatnonzero(live & (term | trunc)):
             finished += 1
-            log.log(episode=finished, reward=ep_ret[i], success=bool(info["success"][i]),
-                    peak_force_n=info["peak_force_n"][i], peak_moment_nm=info["peak_moment_nm"][i],
-                    action_dim=agent.act_dim, wall_time_s=time.perf_counter() - t0, opt_time_s=opt_time,
-                    extension_time_s=ext_time)
+            log.episode(finished, ep_ret[i], info, i, action_dim=agent.act_dim, wall_time_s=time.perf_counter() - t0,
+                        opt_time_s=opt_time, extension_time_s=ext_time)
             ep_ret[i] = 0.0
             if tc.mode == "pead" and finished == tc.extend_at and agent.act_dim == 3:
                 te = time.perf_counter()
@@ -217,7 +214,7 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None) -> list[dict]:
             for _ in range(int(live.sum())):
                 agent.update(agent.buffer.sample(cfg.batch_size))
             opt_time += time.perf_counter() - tu
-        obs, done_prev = nxt, term | trunc
+        obs = nxt
     env.close()
     log.close()
     from pead.checkpoint import save_checkpoint

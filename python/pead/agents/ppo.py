@@ -205,10 +205,8 @@ def train(tc, cfg: PPOConfig | None = None) -> list[dict]:
             ep_ret[live] += rew[live]
             for i in np.flatnonzero(live & (term | trunc)):
                 finished += 1
-                log.log(episode=finished, reward=ep_ret[i], success=bool(info["success"][i]),
-                        peak_force_n=info["peak_force_n"][i], peak_moment_nm=info["peak_moment_nm"][i],
-                        action_dim=d, wall_time_s=time.perf_counter() - t0, opt_time_s=opt_time,
-                        extension_time_s=ext_time)
+                log.episode(finished, ep_ret[i], info, i, action_dim=d, wall_time_s=time.perf_counter() - t0,
+                            opt_time_s=opt_time, extension_time_s=ext_time)
                 ep_ret[i] = 0.0
             obs = nxt
         tu = time.perf_counter()
