@@ -9,11 +9,29 @@ from dataclasses import fields
 import numpy as np
 
 
+def _field_docs(cls: type) -> dict[str, str]:
+    """The docstring under each dataclass field (Python keeps none at runtime)."""
+    import ast
+    import inspect
+    import textwrap
+
+    body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body  # type: ignore[attr-defined]
+    docs = {}
+    for stmt, nxt in zip(body, body[1:]):
+        if isinstance(stmt, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
+            docs[stmt.target.id] = str(nxt.value.value)  # type: ignore[union-attr]
+    return docs
+
+
+CHOICES = {"mode": ["6d", "3d", "pead"], "preset": ["paper", "hard"], "device": ["cpu", "cuda", "auto"]}
+
+
 def _add_dataclass_args(p: argparse.ArgumentParser, cls: type) -> None:
+    docs = _field_docs(cls)
     for f in fields(cls):
         default = f.default
         p.add_argument(f"--{f.name.replace('_', '-')}", type=type(default), default=default,
-                       help=f"(default: {default})")
+                       choices=CHOICES.get(f.name), help=f"{docs.get(f.name, '')} (default: {default})")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -80,7 +80,8 @@ class AssemblyVecEnv(VectorEnv):
         self.num_envs = num_envs
         self.render_mode = render_mode
         c = self.config.compliance
-        dim = 6 if self._mapping is None else self._mapping[0].shape[1]
+        dim = 6 if self._mapping is None else int(self._mapping[0].shape[1])
+        self._act_dim = dim
         self.single_action_space = spaces.Box(c.action_lb, c.action_ub, (dim,), np.float32)
         self.single_observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, num_envs)
@@ -117,7 +118,7 @@ class AssemblyVecEnv(VectorEnv):
 
     def _native_step(self, actions: Any, autoreset: bool) -> tuple[Any, ...]:
         """Checks and maps (n, dim) actions, then steps in Rust; float64 arrays out."""
-        a = _as_actions(actions, self.num_envs, self.single_action_space.shape[0])
+        a = _as_actions(actions, self.num_envs, self._act_dim)
         if self._mapping is not None:
             a = a.astype(np.float64) @ self._mapping[1]
         out = self._sim.step(a, autoreset=autoreset)

@@ -13,6 +13,8 @@ After extension, for every state s and reduced action a_rd:
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import torch
 from torch import nn
@@ -56,12 +58,12 @@ def extend_actor(actor: nn.Module, ext: np.ndarray) -> None:
     """Replaces ``actor.out`` in place. A tanh head must satisfy ``commutes_with_tanh``."""
     if getattr(actor, "squash", "linear") == "tanh" and not commutes_with_tanh(ext):
         raise ValueError("a tanh actor head extends exactly only for a column-copying pinv(F); use squash='linear'")
-    actor.out = extend_output_layer(actor.out, ext)
+    actor.out = extend_output_layer(cast(nn.Linear, actor.out), ext)
 
 
 def extend_critic(critic: nn.Module, f: np.ndarray) -> None:
     """Replaces ``critic.act_in`` in place."""
-    critic.act_in = extend_input_layer(critic.act_in, f)
+    critic.act_in = extend_input_layer(cast(nn.Linear, critic.act_in), f)
 
 
 def extend_actions(actions: np.ndarray, ext: np.ndarray) -> np.ndarray:

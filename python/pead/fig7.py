@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 import json
 from pathlib import Path
 
@@ -62,7 +63,7 @@ def main() -> None:
     args = p.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    axes = None
+    axes: Any = None
     results = {}
     for name, action in POLICIES.items():
         axes = plot_episode(corner_episode(args.preset, action), axes=axes, label=name)

@@ -29,7 +29,7 @@ class ProgressLog:
         self._file.flush()
         self.rows.append(row)
 
-    def episode(self, number: int, reward: float, info: dict[str, Any], i: int, **times: Any) -> None:
+    def episode(self, number: int, reward: float, info: dict[str, Any], i: int | np.integer, **times: Any) -> None:
         """Logs env i's episode that ended this step, reading success and peaks from ``info``."""
         self.log(episode=number, reward=reward, success=bool(info["success"][i]),
                  peak_force_n=info["peak_force_n"][i], peak_moment_nm=info["peak_moment_nm"][i], **times)

@@ -182,7 +182,7 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None) -> list[dict]:
     (out / "config.json").write_text(json.dumps({"train": asdict(tc), "ddpg": asdict(cfg)}, indent=2))
     f, ext = _native.paper_action_mapping()
     env = AssemblyVecEnv(num_envs=tc.num_envs, preset=tc.preset, threads=tc.threads)
-    bound = float(env.single_action_space.high[0])
+    bound = float(env.config.compliance.action_ub)
     agent = DDPGAgent(12, 6 if tc.mode == "6d" else 3, bound, cfg, tc.seed, device=device)
     log = ProgressLog(out)
     obs, _ = env.reset(seed=tc.seed)

@@ -1,0 +1,26 @@
+"""The pead command reads well and rejects bad options."""
+
+import subprocess
+import sys
+
+import pytest
+
+from pead.cli import main
+
+
+def test_train_help_documents_every_option():
+    out = subprocess.run([sys.executable, "-m", "pead.cli", "train", "--help"], capture_output=True, text=True, check=True).stdout
+    for opt in ("--algo", "--mode", "--extend-at", "--episodes", "--seed", "--num-envs", "--out", "--device"):
+        assert opt in out
+    assert "extended to 6-D" in out and "(default: 150)" in out
+
+
+def test_bad_mode_is_an_argparse_error():
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--mode", "9d"])
+    assert e.value.code == 2
+
+
+def test_cli_train_runs_a_tiny_ddpg(tmp_path, capsys):
+    assert main(["train", "--mode", "3d", "--episodes", "2", "--num-envs", "2", "--threads", "1", "--out", str(tmp_path)]) == 0
+    assert "wrote" in capsys.readouterr().out and (tmp_path / "progress.csv").exists()
