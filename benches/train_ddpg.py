@@ -39,7 +39,7 @@ def main() -> None:
     print(f"DDPG updates (batch 64, 32-unit nets, CPU): {ups:.0f}/s")
     with tempfile.TemporaryDirectory() as d:
         t = time.perf_counter()
-        rows = train(TrainConfig(mode="pead", episodes=args.episodes, extend_at=args.episodes // 2, out=d))
+        rows = train(TrainConfig(mode="pead", episodes=args.episodes, extend_at=str(args.episodes // 2), out=d))
         wall = time.perf_counter() - t
     opt = rows[-1]["opt_time_s"]
     print(f"PEAD-DDPG, {args.episodes} episodes: {wall:.1f} s wall, {opt:.1f} s optimisation")

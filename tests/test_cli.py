@@ -10,9 +10,11 @@ from pead.cli import main
 
 def test_train_help_documents_every_option():
     out = subprocess.run([sys.executable, "-m", "pead.cli", "train", "--help"], capture_output=True, text=True, check=True).stdout
-    for opt in ("--algo", "--mode", "--extend-at", "--episodes", "--seed", "--num-envs", "--out", "--device"):
+    for opt in ("--algo", "--mode", "--stages", "--extend-at", "--episodes", "--seed", "--num-envs", "--out",
+                "--device", "--resume", "--checkpoint-every", "--plateau-patience"):
         assert opt in out
-    assert "extended to 6-D" in out and "(default: 150)" in out
+    text = " ".join(out.split())
+    assert "extended to 6-D" in text and "(default: 150)" in text and "plateau rule" in text
 
 
 def test_bad_mode_is_an_argparse_error():
@@ -24,3 +26,10 @@ def test_bad_mode_is_an_argparse_error():
 def test_cli_train_runs_a_tiny_ddpg(tmp_path, capsys):
     assert main(["train", "--mode", "3d", "--episodes", "2", "--num-envs", "2", "--threads", "1", "--out", str(tmp_path)]) == 0
     assert "wrote" in capsys.readouterr().out and (tmp_path / "progress.csv").exists()
+
+
+def test_cli_resume_of_a_finished_run_keeps_its_episodes(tmp_path, capsys):
+    args = ["--mode", "3d", "--episodes", "2", "--num-envs", "2", "--threads", "1", "--out", str(tmp_path)]
+    assert main(["train", *args]) == 0
+    assert main(["train", "--resume", str(tmp_path)]) == 0
+    assert "2 episodes" in capsys.readouterr().out.splitlines()[-2]

@@ -43,6 +43,22 @@ class ReplayBuffer:
         idx = self.rng.integers(0, self.size, n)
         return Batch(self.obs[idx], self.act[idx], self.rew[idx], self.next_obs[idx], self.done[idx])
 
+    def state_dict(self) -> dict:
+        """The stored transitions, cursor and sampling RNG (tensors and plain values)."""
+        import torch
+
+        n = self.size
+        return {"pos": self.pos, "size": n, "rng": dict(self.rng.bit_generator.state),
+                **{k: torch.from_numpy(getattr(self, k)[:n].copy()) for k in ("obs", "act", "rew", "next_obs", "done")}}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restores ``state_dict()`` into a buffer of the same capacity and dimensions."""
+        n = int(state["size"])
+        for k in ("obs", "act", "rew", "next_obs", "done"):
+            getattr(self, k)[:n] = state[k].numpy()
+        self.size, self.pos = n, int(state["pos"])
+        self.rng.bit_generator.state = state["rng"]
+
     def map_actions(self, ext: np.ndarray) -> None:
         """Re-expresses every stored action a_rd as a_rd·E (PEAD extension of the memory)."""
         self.act = (self.act @ np.asarray(ext, np.float32)).astype(np.float32)

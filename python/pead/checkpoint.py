@@ -9,11 +9,27 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 
+def _plain(x: Any) -> Any:
+    # numpy objects would pickle as numpy globals, which a weights-only load refuses.
+    if isinstance(x, np.ndarray):
+        return torch.from_numpy(np.ascontiguousarray(x))
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return type(x)(_plain(v) for v in x)
+    return x
+
+
 def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:
-    """Writes ``state`` (nested dicts of tensors, numbers, strings, lists) atomically."""
+    """Writes ``state`` (nested dicts of tensors, numpy arrays, numbers, strings, lists)
+    atomically; numpy arrays become tensors."""
+    state = _plain(state)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")

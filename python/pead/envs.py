@@ -125,6 +125,19 @@ class AssemblyVecEnv(VectorEnv):
         self._obs = out[0]
         return out
 
+    def snapshot(self) -> list[dict[str, Any]]:
+        """Per env its seeds and the actions of its current episode: plain values and arrays
+        that ``restore`` replays into a bit-identical batch (for resumable training)."""
+        return self._sim.snapshot()
+
+    def restore(self, snapshot: Sequence[Mapping[str, Any]]) -> np.ndarray:
+        """Rebuilds every env from ``snapshot()`` output (arrays may be tensors); returns the
+        current (n, 12) observations as float32."""
+        snaps = [{"seed": int(s["seed"]), "episodes": int(s["episodes"]), "pending": bool(s["pending"]),
+                  "actions": np.asarray(s["actions"], np.float64).reshape(-1, 6)} for s in snapshot]
+        self._obs = self._sim.restore(snaps)
+        return self._obs.astype(np.float32)
+
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One rgb_array frame per env."""
         if self.render_mode != "rgb_array":

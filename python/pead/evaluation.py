@@ -1,31 +1,46 @@
-"""Deterministic test episodes: a trained policy beside the fixed-K̂ controller on the same
-held-out seeds (success, reward, peak |F| and |M|, steps)."""
+"""Deterministic test episodes: a trained policy beside the fixed-K̂ compliance controller and
+the run's own untrained policy, on the same held-out seeds, and at the paper's corner errors
+(Fig. 7: [+0.2 mm ×3, +0.5° ×3], Fig. 8: the negative corner) with Fig. 7-style plots."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
 from pead import _native
 from pead.envs import AssemblyVecEnv
 
+#: obs (n, 12) → 6-D correction factors (n, 6).
 Policy = Callable[[np.ndarray], np.ndarray]
+
+#: The paper's test errors [x, y, z mm, rx, ry, rz rad]: Fig. 7 (+) and Fig. 8 (−).
+CORNERS = {"fig7_positive": np.array([0.2, 0.2, 0.2, *np.radians([0.5] * 3)]),
+           "fig8_negative": -np.array([0.2, 0.2, 0.2, *np.radians([0.5] * 3)])}
+
+
+def fixed_k_hat(obs: np.ndarray) -> np.ndarray:
+    """The compliance controller with its nominal gains K̂ (all correction factors 0)."""
+    return np.zeros((len(obs), 6))
 
 
 def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, seed: int = 10_000,
                  threads: int = 2) -> dict[str, float]:
-    """Runs ``episodes`` episodes (env i seeded ``seed + i``) under ``policy`` (obs → 6-D action)."""
+    """Means over ``episodes`` episodes (env i seeded ``seed + i``) under ``policy``: reward,
+    success, peak and mean |F| (N) and |M| (N·m), steps."""
     env = AssemblyVecEnv(num_envs=episodes, preset=preset, threads=threads)
     obs, _ = env.reset(seed=seed)
     ret, done = np.zeros(episodes), np.zeros(episodes, bool)
     success, peak_f, peak_m, steps = (np.zeros(episodes) for _ in range(4))
+    sum_f, sum_m = np.zeros(episodes), np.zeros(episodes)
     while not done.all():
         obs, r, term, trunc, info = env.step(policy(obs).astype(np.float32))
         live = ~done & ~info["autoreset"]
         ret[live] += r[live]
+        sum_f[live] += np.linalg.norm(obs[live, 6:9], axis=1)
+        sum_m[live] += np.linalg.norm(obs[live, 9:12], axis=1)
         end = live & (term | trunc)
         success[end], peak_f[end], peak_m[end] = info["success"][end], info["peak_force_n"][end], info["peak_moment_nm"][end]
         steps[end] = info["steps"][end]
@@ -33,51 +48,111 @@ def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, see
     env.close()
     return {"episodes": episodes, "reward": float(ret.mean()), "reward_std": float(ret.std()),
             "success": float(success.mean()), "peak_force_n": float(peak_f.mean()),
-            "peak_moment_nm": float(peak_m.mean()), "steps": float(steps.mean())}
+            "peak_moment_nm": float(peak_m.mean()), "mean_force_n": float((sum_f / steps).mean()),
+            "mean_moment_nm": float((sum_m / steps).mean()), "steps": float(steps.mean())}
 
 
-def ddpg_policy(run_dir: str | Path) -> Policy:
-    """The deterministic actor of a DDPG run directory (its ``checkpoint.pt``)."""
+def corner_episode(policy: Policy, preset: str, error: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+    """One episode from a fixed initial error: its (T, 12) observations and its summary."""
+    sim = _native.VecSim(1, 1, preset)
+    obs = [sim.reset_with_errors(np.asarray(error, np.float64)[None])[0]]
+    ret = 0.0
+    while True:
+        o, r, term, trunc, info = sim.step(np.asarray(policy(obs[-1][None]), np.float64), autoreset=False)
+        obs.append(o[0])
+        ret += float(r[0])
+        if term[0] or trunc[0]:
+            sim.close()
+            o_all = np.stack(obs)
+            f, m = np.linalg.norm(o_all[1:, 6:9], axis=1), np.linalg.norm(o_all[1:, 9:12], axis=1)
+            return o_all, {"reward": ret, "success": float(info["success"][0]), "peak_force_n": float(f.max()),
+                           "mean_force_n": float(f.mean()), "peak_moment_nm": float(m.max()),
+                           "mean_moment_nm": float(m.mean()), "steps": float(info["steps"][0])}
+
+
+def load_policy(run_dir: str | Path, untrained: bool = False) -> Policy:
+    """The deterministic policy of a DDPG or PPO run directory (``checkpoint.pt``); with
+    ``untrained``, the same run's initial networks (rebuilt from its seed)."""
     import torch
 
-    from pead.agents.ddpg import OBS_SCALE, DDPGAgent, DDPGConfig
+    from pead.agents.ddpg import OBS_SCALE, DDPGAgent, DDPGConfig, TrainConfig
+    from pead.agents.ppo import PPOAgent, PPOConfig
     from pead.checkpoint import load_checkpoint
 
-    state = load_checkpoint(Path(run_dir) / "checkpoint.pt")["agent"]
-    agent = DDPGAgent(12, state["act_dim"], 0.8, DDPGConfig(buffer_size=1))
-    agent.load_state_dict(state)
-    ext = _native.paper_action_mapping()[1]
+    from pead.config import PeadConfig
 
-    def act(obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            a = agent.act(obs / OBS_SCALE, explore=False)
-        return a if a.shape[1] == 6 else a @ ext
+    run_dir = Path(run_dir)
+    cfg = json.loads((run_dir / "config.json").read_text())
+    algo, tc = cfg.get("algo", "ddpg"), TrainConfig(**cfg["train"])
+    plan, _ = tc.plan()
+    bound = float(PeadConfig.preset(tc.preset).compliance.action_ub)
+    if untrained:
+        dim, ext, state = plan.reduction(0).shape[1], plan.extension(0), None
+    else:
+        state = load_checkpoint(run_dir / "checkpoint.pt")
+        ext = state["extension"].numpy() if "extension" in state else _native.paper_action_mapping()[1]
+        dim, state = int(state["agent"]["act_dim"]), state["agent"]
+    if algo == "ppo":
+        agent = PPOAgent(12, dim, PPOConfig(**cfg["ppo"]), tc.seed)
+        if state:
+            agent.load_state_dict(state)
+
+        def act(obs: np.ndarray) -> np.ndarray:
+            with torch.no_grad():
+                mu = agent.actor(torch.as_tensor(obs / OBS_SCALE, dtype=torch.float32)).mean.numpy()
+            return np.clip(mu, -bound, bound) @ ext
+    else:
+        ddpg = DDPGAgent(12, dim, bound, DDPGConfig(**{**cfg["ddpg"], "buffer_size": 1}), tc.seed)
+        if state:
+            ddpg.load_state_dict(state)
+
+        def act(obs: np.ndarray) -> np.ndarray:
+            return ddpg.act(obs / OBS_SCALE, explore=False) @ ext
 
     return act
 
 
-def compare(run_dir: str | Path, preset: str = "paper", episodes: int = 100) -> dict[str, dict[str, float]]:
-    """Trained policy vs fixed K̂ on the same held-out seeds; writes ``eval.json``."""
-    policy = ddpg_policy(run_dir)
-    res = {
-        "trained": run_episodes(policy, preset, episodes),
-        "fixed_k_hat": run_episodes(lambda o: np.zeros((len(o), 6)), preset, episodes),
-        "untrained": run_episodes(_untrained(), preset, episodes),
-    }
-    (Path(run_dir) / "eval.json").write_text(json.dumps(res, indent=2))
+def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100) -> dict[str, Any]:
+    """Trained policy vs fixed K̂ vs the untrained policy on the same held-out seeds, and trained
+    vs fixed K̂ at the two corner errors; writes eval.json, eval.md and the corner plots."""
+    import matplotlib.pyplot as plt
+
+    from pead.viz import plot_episode
+
+    run_dir = Path(run_dir)
+    preset = preset or json.loads((run_dir / "config.json").read_text())["train"]["preset"]
+    policies = {"trained": load_policy(run_dir), "fixed_k_hat": fixed_k_hat,
+                "untrained": load_policy(run_dir, untrained=True)}
+    res: dict[str, Any] = {"preset": preset, "held_out": {k: run_episodes(p, preset, episodes) for k, p in policies.items()},
+                           "corners": {}}
+    for corner, error in CORNERS.items():
+        axes: Any = None
+        res["corners"][corner] = {}
+        for name in ("trained", "fixed_k_hat"):
+            traj, stats = corner_episode(policies[name], preset, error)
+            res["corners"][corner][name] = stats
+            axes = plot_episode(traj, axes=axes, label=name)
+        sign = "+" if corner.startswith("fig7") else "−"
+        fig = np.ravel(axes)[0].figure
+        fig.suptitle(f"{preset}: initial error [{sign}0.2 mm ×3, {sign}0.5° ×3], trained vs fixed K̂")
+        fig.tight_layout()
+        fig.savefig(run_dir / f"{corner}.png", dpi=100)
+        plt.close(fig)
+    (run_dir / "eval.json").write_text(json.dumps(res, indent=2))
+    (run_dir / "eval.md").write_text(summary_table(res))
     return res
 
 
-def _untrained() -> Policy:
-    import torch
-
-    from pead.agents.ddpg import OBS_SCALE, DDPGAgent, DDPGConfig
-
-    agent = DDPGAgent(12, 3, 0.8, DDPGConfig(buffer_size=1), seed=0)
-    ext = _native.paper_action_mapping()[1]
-
-    def act(obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            return agent.act(obs / OBS_SCALE, explore=False) @ ext
-
-    return act
+def summary_table(res: dict[str, Any]) -> str:
+    """The evaluation as a Markdown table (one row per policy and test case)."""
+    head = ("| case | policy | success | reward | peak \\|F\\| N | mean \\|F\\| N | peak \\|M\\| N·m "
+            "| mean \\|M\\| N·m | steps |\n|---|---|---|---|---|---|---|---|---|\n")
+    lines = []
+    cases = [(f"{res['held_out']['trained']['episodes']} held-out seeds", res["held_out"])]
+    cases += [(name.replace("_", " "), d) for name, d in res["corners"].items()]
+    for case, group in cases:
+        for policy, r in group.items():
+            lines.append(f"| {case} | {policy} | {100 * r['success']:.0f} % | {r['reward']:.3f} | "
+                         f"{r['peak_force_n']:.2f} | {r['mean_force_n']:.2f} | {r['peak_moment_nm']:.3f} | "
+                         f"{r['mean_moment_nm']:.3f} | {r['steps']:.1f} |")
+    return head + "\n".join(lines) + "\n"

@@ -14,27 +14,16 @@ from pathlib import Path
 
 import numpy as np
 
-from pead import AssemblyVecEnv, _native
+from pead import AssemblyVecEnv, evaluation
+from pead.evaluation import CORNERS
 from pead.viz import plot_episode
 
 POLICIES = {"fixed K̂": np.zeros(6), "Δo = +0.8": np.array([0, 0, 0, 0.8, 0.8, 0.8])}
 
 
-#: The paper's Fig. 7 test error: +0.2 mm on x, y, z and +0.5° about each axis.
-FIG7_ERROR = np.array([0.2, 0.2, 0.2, *np.radians([0.5, 0.5, 0.5])])
-
-
-def corner_episode(preset: str, action: np.ndarray, error: np.ndarray = FIG7_ERROR) -> np.ndarray:
+def corner_episode(preset: str, action: np.ndarray, error: np.ndarray = CORNERS["fig7_positive"]) -> np.ndarray:
     """(T, 12) observations of one episode from a fixed initial error under a constant action."""
-    env = _native.VecSim(1, 1, preset)
-    obs = [env.reset_with_errors(np.asarray(error, np.float64)[None])[0]]
-    a = np.asarray(action, np.float64)[None]
-    while True:
-        o, _, t, tr, _ = env.step(a, autoreset=False)
-        obs.append(o[0])
-        if t[0] or tr[0]:
-            env.close()
-            return np.stack(obs)
+    return evaluation.corner_episode(lambda o: np.tile(action, (len(o), 1)), preset, error)[0]
 
 
 def summary(preset: str, action: np.ndarray, episodes: int = 20) -> dict[str, float]:

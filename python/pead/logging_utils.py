@@ -14,32 +14,31 @@ COLUMNS = ["episode", "reward", "success", "peak_force_n", "peak_moment_nm", "ac
 
 class ProgressLog:
     """Appends one row per finished episode to ``progress.csv`` (flushed every row, so a killed
-    run keeps what it logged)."""
+    run keeps what it logged). ``rows`` (a resumed run's episodes) are written first and the
+    list is appended to in place."""
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, rows: list[dict[str, Any]] | None = None) -> None:
         out.mkdir(parents=True, exist_ok=True)
         self.path = out / "progress.csv"
         self._file = self.path.open("w", newline="")
         self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
         self._writer.writeheader()
-        self.rows: list[dict[str, Any]] = []
+        self.rows: list[dict[str, Any]] = rows if rows is not None else []
+        self._writer.writerows(self.rows)
+        self._file.flush()
 
     def log(self, **row: Any) -> None:
         self._writer.writerow(row)
         self._file.flush()
         self.rows.append(row)
 
-    def episode(self, number: int, reward: float, info: dict[str, Any], i: int | np.integer, **times: Any) -> None:
-        """Logs env i's episode that ended this step, reading success and peaks from ``info``."""
-        self.log(episode=number, reward=reward, success=bool(info["success"][i]),
-                 peak_force_n=info["peak_force_n"][i], peak_moment_nm=info["peak_moment_nm"][i], **times)
-
     def close(self) -> None:
         self._file.close()
 
 
-def plot_rewards(rows: list[dict[str, Any]], path: Path, title: str, extend_at: int | None = None) -> None:
-    """Episode reward and its 10-episode moving mean; a dashed line marks the extension."""
+def plot_rewards(rows: list[dict[str, Any]], path: Path, title: str) -> None:
+    """Episode reward and its 10-episode moving mean; dashed lines mark the extensions (where
+    the logged action dimension changes)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -51,8 +50,10 @@ def plot_rewards(rows: list[dict[str, Any]], path: Path, title: str, extend_at: 
     ax.plot(ep, rew, alpha=0.35, label="episode reward")
     if len(rew) >= 10:
         ax.plot(ep[9:], np.convolve(rew, np.ones(10) / 10, mode="valid"), label="10-episode mean")
-    if extend_at is not None:
-        ax.axvline(extend_at, ls="--", c="k", lw=1, label="extension 3-D → 6-D")
+    dims = [r["action_dim"] for r in rows]
+    for k in range(1, len(rows)):
+        if dims[k] != dims[k - 1]:
+            ax.axvline(ep[k - 1], ls="--", c="k", lw=1, label=f"extension {dims[k - 1]}-D → {dims[k]}-D")
     ax.set_xlabel("episode")
     ax.set_ylabel("reward")
     ax.set_title(title)

@@ -5,18 +5,48 @@
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pead_controller::ActionMapping;
-use pead_sim::{CONFIG_KEYS, ConfigValue, SimConfig, SimError, StepResult, VecSim};
+use pead_sim::{CONFIG_KEYS, ConfigValue, EnvSnapshot, SimConfig, SimError, StepResult, VecSim};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-create_exception!(_native, PeadError, PyException, "Base class of every pead error.");
-create_exception!(_native, ConfigError, PeadError, "A configuration field is unknown or invalid.");
-create_exception!(_native, ActionError, PeadError, "Actions have the wrong shape, dtype or a NaN/inf.");
-create_exception!(_native, ResetNeeded, PeadError, "step() after the episode ended, or before reset().");
-create_exception!(_native, ClosedError, PeadError, "The environment was closed.");
-create_exception!(_native, SimulationError, PeadError, "The physics produced a non-finite state.");
+create_exception!(
+    _native,
+    PeadError,
+    PyException,
+    "Base class of every pead error."
+);
+create_exception!(
+    _native,
+    ConfigError,
+    PeadError,
+    "A configuration field is unknown or invalid."
+);
+create_exception!(
+    _native,
+    ActionError,
+    PeadError,
+    "Actions have the wrong shape, dtype or a NaN/inf."
+);
+create_exception!(
+    _native,
+    ResetNeeded,
+    PeadError,
+    "step() after the episode ended, or before reset()."
+);
+create_exception!(
+    _native,
+    ClosedError,
+    PeadError,
+    "The environment was closed."
+);
+create_exception!(
+    _native,
+    SimulationError,
+    PeadError,
+    "The physics produced a non-finite state."
+);
 
 /// Rust errors as Python exceptions (a local newtype: the orphan rule forbids `From` directly).
 struct Error(SimError);
@@ -38,14 +68,20 @@ impl From<Error> for PyErr {
             SimError::Config(_) | SimError::Mapping(_) => ConfigError::new_err(msg),
             SimError::NonFiniteAction { .. } | SimError::Shape { .. } => ActionError::new_err(msg),
             SimError::EpisodeOver => ResetNeeded::new_err(msg),
-            SimError::Diverged { .. } => SimulationError::new_err(msg),
+            SimError::Diverged { .. } | SimError::ReplayMismatch { .. } => {
+                SimulationError::new_err(msg)
+            }
             _ => PeadError::new_err(msg),
         }
     }
 }
 
 fn to_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<ConfigValue> {
-    let bad = || ConfigError::new_err(format!("invalid config: field `{key}` has an unsupported value {v}"));
+    let bad = || {
+        ConfigError::new_err(format!(
+            "invalid config: field `{key}` has an unsupported value {v}"
+        ))
+    };
     if v.is_instance_of::<pyo3::types::PyBool>() {
         return Err(bad());
     }
@@ -72,12 +108,16 @@ fn from_value<'py>(py: Python<'py>, v: ConfigValue) -> PyResult<Bound<'py, PyAny
 /// The named preset with `overrides` ({"physics.friction": 0.5, ...}) applied and validated.
 fn build_config(preset: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SimConfig> {
     let mut c = SimConfig::preset(preset).ok_or_else(|| {
-        ConfigError::new_err(format!("invalid config: unknown preset `{preset}` (paper, hard)"))
+        ConfigError::new_err(format!(
+            "invalid config: unknown preset `{preset}` (paper, hard)"
+        ))
     })?;
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
             let key: String = k.extract()?;
-            c.set(&key, &to_value(&key, &v)?).map_err(SimError::from).map_err(Error)?;
+            c.set(&key, &to_value(&key, &v)?)
+                .map_err(SimError::from)
+                .map_err(Error)?;
         }
     }
     c.validate().map_err(SimError::from).map_err(Error)?;
@@ -91,7 +131,10 @@ fn preset_config<'py>(py: Python<'py>, preset: &str) -> PyResult<Bound<'py, PyDi
     let c = build_config(preset, None)?;
     let d = PyDict::new(py);
     for key in CONFIG_KEYS {
-        d.set_item(key, from_value(py, c.get(key).map_err(SimError::from).map_err(Error)?)?)?;
+        d.set_item(
+            key,
+            from_value(py, c.get(key).map_err(SimError::from).map_err(Error)?)?,
+        )?;
     }
     Ok(d)
 }
@@ -114,7 +157,9 @@ fn action_mapping<'py>(
 ) -> PyResult<MappingArrays<'py>> {
     let (m, l) = (f.shape()[0], f.shape()[1]);
     let flat: Vec<f64> = f.as_array().iter().copied().collect();
-    let map = ActionMapping::from_rows(m, l, &flat).map_err(SimError::from).map_err(Error)?;
+    let map = ActionMapping::from_rows(m, l, &flat)
+        .map_err(SimError::from)
+        .map_err(Error)?;
     Ok(mapping_arrays(py, &map))
 }
 
@@ -136,7 +181,11 @@ fn actions_from(a: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[f64; 6]>> {
     let arr: PyReadonlyArray2<'_, f64> = if let Ok(x) = a.extract::<PyReadonlyArray2<'_, f64>>() {
         x
     } else if let Ok(x) = a.extract::<PyReadonlyArray2<'_, f32>>() {
-        return rows(x.shape(), n, x.as_array().iter().map(|&v| v as f64).collect());
+        return rows(
+            x.shape(),
+            n,
+            x.as_array().iter().map(|&v| v as f64).collect(),
+        );
     } else {
         return Err(ActionError::new_err(
             "actions must be a 2-D float32 or float64 numpy array of shape (num_envs, 6)",
@@ -147,9 +196,14 @@ fn actions_from(a: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[f64; 6]>> {
 
 fn rows(shape: &[usize], n: usize, flat: Vec<f64>) -> PyResult<Vec<[f64; 6]>> {
     if shape != [n, 6] {
-        return Err(ActionError::new_err(format!("actions must have shape ({n}, 6), got {shape:?}")));
+        return Err(ActionError::new_err(format!(
+            "actions must have shape ({n}, 6), got {shape:?}"
+        )));
     }
-    Ok(flat.chunks_exact(6).map(|c| std::array::from_fn(|i| c[i])).collect())
+    Ok(flat
+        .chunks_exact(6)
+        .map(|c| std::array::from_fn(|i| c[i]))
+        .collect())
 }
 
 /// Batched step results as fresh numpy arrays: obs, reward, terminated, truncated, info.
@@ -165,7 +219,8 @@ fn step_arrays<'py>(py: Python<'py>, rs: &[StepResult]) -> PyResult<StepArrays<'
     let n = rs.len();
     let obs = Array2::from_shape_fn((n, 12), |(i, j)| rs[i].obs[j]);
     let col = |f: &dyn Fn(&StepResult) -> f64| Array1::from_iter(rs.iter().map(f)).into_pyarray(py);
-    let flag = |f: &dyn Fn(&StepResult) -> bool| Array1::from_iter(rs.iter().map(f)).into_pyarray(py);
+    let flag =
+        |f: &dyn Fn(&StepResult) -> bool| Array1::from_iter(rs.iter().map(f)).into_pyarray(py);
     let info = PyDict::new(py);
     info.set_item("depth_mm", col(&|r| r.info.depth_mm))?;
     info.set_item("success", flag(&|r| r.info.success))?;
@@ -173,7 +228,10 @@ fn step_arrays<'py>(py: Python<'py>, rs: &[StepResult]) -> PyResult<StepArrays<'
     info.set_item("peak_force_n", col(&|r| r.info.peak_force_n))?;
     info.set_item("peak_moment_nm", col(&|r| r.info.peak_moment_nm))?;
     info.set_item("max_penetration_um", col(&|r| r.info.max_penetration_um))?;
-    info.set_item("steps", Array1::from_iter(rs.iter().map(|r| r.info.steps as i64)).into_pyarray(py))?;
+    info.set_item(
+        "steps",
+        Array1::from_iter(rs.iter().map(|r| r.info.steps as i64)).into_pyarray(py),
+    )?;
     info.set_item("autoreset", flag(&|r| r.info.autoreset))?;
     Ok((
         obs.into_pyarray(py),
@@ -192,7 +250,9 @@ struct PyVecSim {
 
 impl PyVecSim {
     fn sim(&mut self) -> PyResult<&mut VecSim> {
-        self.inner.as_mut().ok_or_else(|| ClosedError::new_err("the environment is closed"))
+        self.inner
+            .as_mut()
+            .ok_or_else(|| ClosedError::new_err("the environment is closed"))
     }
 }
 
@@ -209,18 +269,27 @@ impl PyVecSim {
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let config = build_config(preset, overrides)?;
-        let sim = py.detach(|| VecSim::new(config, num_envs, threads)).map_err(Error)?;
+        let sim = py
+            .detach(|| VecSim::new(config, num_envs, threads))
+            .map_err(Error)?;
         Ok(Self { inner: Some(sim) })
     }
 
     /// Number of environments.
     #[getter]
     fn num_envs(&self) -> PyResult<usize> {
-        self.inner.as_ref().map(VecSim::len).ok_or_else(|| ClosedError::new_err("closed"))
+        self.inner
+            .as_ref()
+            .map(VecSim::len)
+            .ok_or_else(|| ClosedError::new_err("closed"))
     }
 
     /// Resets env i with `seeds[i]`; returns the (n, 12) first observations.
-    fn reset<'py>(&mut self, py: Python<'py>, seeds: Vec<u64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Vec<u64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let sim = self.sim()?;
         let obs = py.detach(|| sim.reset(&seeds)).map_err(Error)?;
         Ok(Array2::from_shape_fn((obs.len(), 12), |(i, j)| obs[i][j]).into_pyarray(py))
@@ -250,7 +319,13 @@ impl PyVecSim {
         let sim = self.sim()?;
         let acts = actions_from(actions, sim.len())?;
         let rs = py
-            .detach(|| if autoreset { sim.step_autoreset(&acts) } else { sim.step(&acts) })
+            .detach(|| {
+                if autoreset {
+                    sim.step_autoreset(&acts)
+                } else {
+                    sim.step(&acts)
+                }
+            })
             .map_err(Error)?;
         step_arrays(py, &rs)
     }
@@ -260,6 +335,60 @@ impl PyVecSim {
         let sim = self.sim()?;
         let envs = sim.envs();
         Ok(Array2::from_shape_fn((envs.len(), 6), |(i, j)| envs[i].peg_pose()[j]).into_pyarray(py))
+    }
+
+    /// Per env a dict {seed, episodes, pending, actions (k, 6)}: what `restore` needs to rebuild
+    /// the batch bit-identically (plain values and arrays, safe in a weights-only checkpoint).
+    fn snapshot<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let snaps = self.sim()?.snapshot().map_err(Error)?;
+        let list = PyList::empty(py);
+        for s in snaps {
+            let d = PyDict::new(py);
+            d.set_item("seed", s.seed)?;
+            d.set_item("episodes", s.episodes)?;
+            d.set_item("pending", s.pending)?;
+            let k = s.actions.len();
+            d.set_item(
+                "actions",
+                Array2::from_shape_fn((k, 6), |(i, j)| s.actions[i][j]).into_pyarray(py),
+            )?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// Rebuilds every env from `snapshot()` output by replaying its current episode; returns
+    /// the (n, 12) current observations.
+    fn restore<'py>(
+        &mut self,
+        py: Python<'py>,
+        snapshots: &Bound<'py, PyList>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut snaps = Vec::with_capacity(snapshots.len());
+        for (i, item) in snapshots.iter().enumerate() {
+            let d = item
+                .cast_into::<PyDict>()
+                .map_err(|_| ActionError::new_err(format!("snapshots[{i}] must be a dict")))?;
+            let field = |name: &str| {
+                d.get_item(name)?
+                    .ok_or_else(|| ActionError::new_err(format!("snapshots[{i}] lacks `{name}`")))
+            };
+            let actions = field("actions")?;
+            let k = actions
+                .getattr("shape")
+                .and_then(|s| s.get_item(0))
+                .and_then(|v| v.extract())
+                .unwrap_or(0);
+            snaps.push(EnvSnapshot {
+                seed: field("seed")?.extract()?,
+                episodes: field("episodes")?.extract()?,
+                pending: field("pending")?.extract()?,
+                actions: actions_from(&actions, k)?,
+            });
+        }
+        let sim = self.sim()?;
+        let obs = py.detach(|| sim.restore(&snaps)).map_err(Error)?;
+        Ok(Array2::from_shape_fn((obs.len(), 12), |(i, j)| obs[i][j]).into_pyarray(py))
     }
 
     /// Releases the worlds; every later call raises `ClosedError`.

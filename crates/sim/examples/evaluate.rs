@@ -74,7 +74,11 @@ fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
     let mut next = envs.min(n) as u64;
     // Idle envs run a throw-away episode so that `VecSim::step` can step the whole batch.
     let dummy = |i: usize| u64::MAX - i as u64;
-    let seeds: Vec<u64> = seed.iter().enumerate().map(|(i, s)| s.unwrap_or(dummy(i))).collect();
+    let seeds: Vec<u64> = seed
+        .iter()
+        .enumerate()
+        .map(|(i, s)| s.unwrap_or(dummy(i)))
+        .collect();
     sim.reset(&seeds).expect("seed count matches");
     let cfg = sim.envs()[0].config().init.clone();
     let actions = vec![action; envs];
@@ -91,8 +95,16 @@ fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
                 let e = sim.envs()[i].initial_error();
                 let sq: f64 = (0..6)
                     .map(|k| {
-                        let range = if k < 3 { cfg.position_error_mm } else { cfg.rotation_error_rad };
-                        if range > 0.0 { (e[k] / range).powi(2) } else { 0.0 }
+                        let range = if k < 3 {
+                            cfg.position_error_mm
+                        } else {
+                            cfg.rotation_error_rad
+                        };
+                        if range > 0.0 {
+                            (e[k] / range).powi(2)
+                        } else {
+                            0.0
+                        }
                     })
                     .sum();
                 let error_frac = (sq / 6.0).sqrt();
@@ -110,7 +122,8 @@ fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
             ret[i] = 0.0;
             seed[i] = ((next as usize) < n).then_some(next);
             next += seed[i].is_some() as u64;
-            sim.reset_one(i, seed[i].unwrap_or(dummy(i))).expect("index in range");
+            sim.reset_one(i, seed[i].unwrap_or(dummy(i)))
+                .expect("index in range");
         }
     }
     out
@@ -118,11 +131,15 @@ fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
 
 fn main() {
     let (preset, config) = config_from_args();
-    let n: usize = arg("--episodes", "1000").parse().expect("--episodes is an integer");
+    let n: usize = arg("--episodes", "1000")
+        .parse()
+        .expect("--episodes is an integer");
     let sweep_n: usize = arg("--sweep-episodes", "64").parse().expect("integer");
     let full = arg("--sweep", "full") == "full";
     let envs: usize = arg("--envs", "16").parse().expect("--envs is an integer");
-    let threads: usize = arg("--threads", "2").parse().expect("--threads is an integer");
+    let threads: usize = arg("--threads", "2")
+        .parse()
+        .expect("--threads is an integer");
     let (p, ph, ep) = (&config.init, &config.physics, &config.episode);
     println!(
         "preset {preset}: mu {}, init ±{} mm ±{:.2}°, k_lin {} N/m, k_rot {} N·m/rad, limits {} N {} N·m",
@@ -139,7 +156,11 @@ fn main() {
     let t = std::time::Instant::now();
     let eps = run(&mut sim, n, [0.0; 6]);
     let s = Summary::of(&eps);
-    println!("fixed K̂ (action 0), {} episodes, {:.0} s:", s.n, t.elapsed().as_secs_f64());
+    println!(
+        "fixed K̂ (action 0), {} episodes, {:.0} s:",
+        s.n,
+        t.elapsed().as_secs_f64()
+    );
     println!(
         "  success {:.1} %, overload {:.1} %, truncated {:.1} %",
         100.0 * s.success,
@@ -147,14 +168,23 @@ fn main() {
         100.0 * s.truncated
     );
     println!("  peak |F| mean {:.2} N, max {:.2} N", s.mean_f, s.max_f);
-    println!("  peak |M| mean {:.3} N·m, max {:.3} N·m", s.mean_m, s.max_m);
-    println!("  mean steps {:.1}, mean return {:.3}", s.mean_steps, s.mean_return);
+    println!(
+        "  peak |M| mean {:.3} N·m, max {:.3} N·m",
+        s.mean_m, s.max_m
+    );
+    println!(
+        "  mean steps {:.1}, mean return {:.3}",
+        s.mean_steps, s.mean_return
+    );
     println!("  by RMS |error|/range:      bin  episodes  success  overload  truncated");
     let edges = [0.0, 0.45, 0.6, 0.75, 1.0];
     for w in edges.windows(2) {
         let (lo, hi) = (w[0], w[1]);
-        let bin: Vec<Episode> =
-            eps.iter().copied().filter(|e| e.error_frac >= lo && (e.error_frac < hi || hi == 1.0)).collect();
+        let bin: Vec<Episode> = eps
+            .iter()
+            .copied()
+            .filter(|e| e.error_frac >= lo && (e.error_frac < hi || hi == 1.0))
+            .collect();
         let bs = Summary::of(&bin);
         if bs.n == 0 {
             continue;
@@ -171,7 +201,10 @@ fn main() {
     if sweep_n > 0 {
         let levels: Vec<f64> = arg("--levels", "-0.8,0,0.8")
             .split(',')
-            .map(|v| v.parse().expect("--levels is a comma-separated list of numbers"))
+            .map(|v| {
+                v.parse()
+                    .expect("--levels is a comma-separated list of numbers")
+            })
             .collect();
         let mut settings: Vec<[f64; 3]> = Vec::new();
         for &dp in &levels {
@@ -185,7 +218,9 @@ fn main() {
             }
         }
         println!("constant-gain sweep, {sweep_n} episodes each (seeds 0..{sweep_n}):");
-        println!("    Δp    Δz    Δo   return  success  overload  trunc  mean|F| N  mean|M| N·m  steps");
+        println!(
+            "    Δp    Δz    Δo   return  success  overload  trunc  mean|F| N  mean|M| N·m  steps"
+        );
         let mut best: Option<([f64; 3], Summary)> = None;
         for g in settings {
             let a = [g[0], g[0], g[1], g[2], g[2], g[2]];
@@ -221,6 +256,15 @@ fn main() {
 
     println!(
         "{{\"preset\":\"{preset}\",\"episodes\":{},\"success_rate\":{:.4},\"overload_rate\":{:.4},\"truncation_rate\":{:.4},\"peak_force_mean_n\":{:.3},\"peak_force_max_n\":{:.3},\"peak_moment_mean_nm\":{:.4},\"peak_moment_max_nm\":{:.4},\"mean_steps\":{:.2},\"mean_return\":{:.4}}}",
-        s.n, s.success, s.overload, s.truncated, s.mean_f, s.max_f, s.mean_m, s.max_m, s.mean_steps, s.mean_return
+        s.n,
+        s.success,
+        s.overload,
+        s.truncated,
+        s.mean_f,
+        s.max_f,
+        s.mean_m,
+        s.max_m,
+        s.mean_steps,
+        s.mean_return
     );
 }

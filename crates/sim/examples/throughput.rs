@@ -33,7 +33,8 @@ fn physics_step_us(config: &SimConfig, error: [f64; 6], push_mm: f64) -> (f64, f
 /// Control steps/s over `episodes × envs` autoreset episodes, worst penetration, success rate.
 fn episodes(config: &SimConfig, envs: usize, threads: usize, episodes: usize) -> (f64, f64, f64) {
     let mut sim = VecSim::new(config.clone(), envs, threads).expect("valid config");
-    sim.reset(&(0..envs as u64).collect::<Vec<_>>()).expect("seeds match");
+    sim.reset(&(0..envs as u64).collect::<Vec<_>>())
+        .expect("seeds match");
     let actions = vec![[0.0; 6]; envs];
     let (mut steps, mut finished, mut success) = (0usize, 0usize, 0usize);
     let mut max_pen: f64 = 0.0;
@@ -59,17 +60,22 @@ fn episodes(config: &SimConfig, envs: usize, threads: usize, episodes: usize) ->
 /// `benches/vec_throughput.py` does through Python.
 fn vec_only(config: &SimConfig) {
     let envs: usize = arg("--envs", "8").parse().expect("--envs is an integer");
-    let threads: usize = arg("--threads", "1").parse().expect("--threads is an integer");
+    let threads: usize = arg("--threads", "1")
+        .parse()
+        .expect("--threads is an integer");
     let steps: usize = arg("--steps", "20").parse().expect("--steps is an integer");
     let mut sim = VecSim::new(config.clone(), envs, threads).expect("valid config");
-    sim.reset(&(0..envs as u64).collect::<Vec<_>>()).expect("seeds match");
+    sim.reset(&(0..envs as u64).collect::<Vec<_>>())
+        .expect("seeds match");
     let actions = vec![[0.0; 6]; envs];
     let t = Instant::now();
     for _ in 0..steps {
         sim.step_autoreset(&actions).expect("finite actions");
     }
     let rate = (steps * envs) as f64 / t.elapsed().as_secs_f64();
-    println!("{{\"envs\":{envs},\"threads\":{threads},\"steps\":{steps},\"ctrl_steps_per_s\":{rate:.1}}}");
+    println!(
+        "{{\"envs\":{envs},\"threads\":{threads},\"steps\":{steps},\"ctrl_steps_per_s\":{rate:.1}}}"
+    );
 }
 
 fn main() {
@@ -78,13 +84,24 @@ fn main() {
         return vec_only(&config);
     }
     let envs: usize = arg("--envs", "8").parse().expect("--envs is an integer");
-    let eps: usize = arg("--episodes", "4").parse().expect("--episodes is an integer");
+    let eps: usize = arg("--episodes", "4")
+        .parse()
+        .expect("--episodes is an integer");
 
     let (free_us, _) = physics_step_us(&config, [0.0; 6], 0.0);
     let (contact_us, pen_c) = physics_step_us(&config, [0.2, 0.0, 0.0, 0.0, 0.0, 0.0], 0.0);
-    let corner = [0.2, 0.2, 0.2, 0.5f64.to_radians(), 0.5f64.to_radians(), 0.5f64.to_radians()];
+    let corner = [
+        0.2,
+        0.2,
+        0.2,
+        0.5f64.to_radians(),
+        0.5f64.to_radians(),
+        0.5f64.to_radians(),
+    ];
     let (wedged_us, pen_w) = physics_step_us(&config, corner, 0.5);
-    println!("physics step: free {free_us:.1} µs, one-wall contact {contact_us:.1} µs, wedged {wedged_us:.1} µs");
+    println!(
+        "physics step: free {free_us:.1} µs, one-wall contact {contact_us:.1} µs, wedged {wedged_us:.1} µs"
+    );
 
     let mut env = AssemblyEnv::new(config.clone()).expect("valid config");
     let n = 200;
@@ -93,11 +110,18 @@ fn main() {
         env.reset(s);
     }
     let reset_us = t.elapsed().as_secs_f64() * 1e6 / n as f64;
-    println!("reset (snapshot restore + {:.0} ms approach): {reset_us:.1} µs", config.init.approach_s * 1e3);
+    println!(
+        "reset (snapshot restore + {:.0} ms approach): {reset_us:.1} µs",
+        config.init.approach_s * 1e3
+    );
 
     let (r1, pen1, succ1) = episodes(&config, envs, 1, eps);
     let (r2, pen2, _) = episodes(&config, envs, 2, eps);
-    println!("episodes ({envs} envs x {eps}): 1 thread {r1:.0} ctrl steps/s, 2 threads {r2:.0} ctrl steps/s ({:.2}x), success {:.0} %", r2 / r1, succ1 * 100.0);
+    println!(
+        "episodes ({envs} envs x {eps}): 1 thread {r1:.0} ctrl steps/s, 2 threads {r2:.0} ctrl steps/s ({:.2}x), success {:.0} %",
+        r2 / r1,
+        succ1 * 100.0
+    );
 
     // Rapier sets dominate; measured from the snapshot clones' heap use is not exposed, so
     // estimate from the allocator: build many envs and divide resident growth.
@@ -112,14 +136,20 @@ fn main() {
 fn rss_bytes() -> f64 {
     std::fs::read_to_string("/proc/self/statm")
         .ok()
-        .and_then(|s| s.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
+        .and_then(|s| {
+            s.split_whitespace()
+                .nth(1)
+                .and_then(|v| v.parse::<f64>().ok())
+        })
         .map(|pages| pages * 4096.0)
         .unwrap_or(f64::NAN)
 }
 
 fn resident_bytes_per_env(config: &SimConfig) -> f64 {
     let before = rss_bytes();
-    let envs: Vec<AssemblyEnv> = (0..64).map(|_| AssemblyEnv::new(config.clone()).expect("valid")).collect();
+    let envs: Vec<AssemblyEnv> = (0..64)
+        .map(|_| AssemblyEnv::new(config.clone()).expect("valid"))
+        .collect();
     let after = rss_bytes();
     drop(envs);
     (after - before) / 64.0

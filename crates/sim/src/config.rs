@@ -192,7 +192,9 @@ impl SimConfig {
         self.episode.validate()?;
         let g = &self.geometry;
         if g.peg_positions_mm.is_empty() {
-            return Err(ConfigError::Empty { field: "geometry.peg_positions_mm".into() });
+            return Err(ConfigError::Empty {
+                field: "geometry.peg_positions_mm".into(),
+            });
         }
         for (i, p) in g.peg_positions_mm.iter().enumerate() {
             for (j, v) in p.iter().enumerate() {
@@ -248,7 +250,10 @@ impl SimConfig {
             ("physics.pgs_iterations", p.pgs_iterations),
         ] {
             if n == 0 {
-                return Err(ConfigError::NotPositive { field: field.into(), value: 0.0 });
+                return Err(ConfigError::NotPositive {
+                    field: field.into(),
+                    value: 0.0,
+                });
             }
         }
         let ratio = p.control_period_s / p.dt_s;
@@ -266,7 +271,10 @@ impl SimConfig {
         positive("physics.prediction_distance_mm", p.prediction_distance_mm)?;
         non_negative("physics.allowed_linear_error_mm", p.allowed_linear_error_mm)?;
         non_negative("physics.soft_ccd_mm", p.soft_ccd_mm)?;
-        positive("physics.coupling_linear_stiffness_n_per_m", p.coupling_linear_stiffness_n_per_m)?;
+        positive(
+            "physics.coupling_linear_stiffness_n_per_m",
+            p.coupling_linear_stiffness_n_per_m,
+        )?;
         positive(
             "physics.coupling_angular_stiffness_nm_per_rad",
             p.coupling_angular_stiffness_nm_per_rad,
@@ -299,17 +307,38 @@ impl SimConfig {
 }
 
 fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() { Ok(()) } else { Err(ConfigError::NonFinite { field: field.into(), value: v }) }
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::NonFinite {
+            field: field.into(),
+            value: v,
+        })
+    }
 }
 
 fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
     finite(field, v)?;
-    if v > 0.0 { Ok(()) } else { Err(ConfigError::NotPositive { field: field.into(), value: v }) }
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::NotPositive {
+            field: field.into(),
+            value: v,
+        })
+    }
 }
 
 fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
     finite(field, v)?;
-    if v >= 0.0 { Ok(()) } else { Err(ConfigError::Negative { field: field.into(), value: v }) }
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::Negative {
+            field: field.into(),
+            value: v,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -150,7 +150,10 @@ impl AssemblyEnv {
     /// Samples the initial pose error uniformly in ±`init` ranges from `seed` and resets.
     pub fn reset(&mut self, seed: u64) -> Observation {
         let mut rng = SplitMix64::new(seed);
-        let (p, r) = (self.config.init.position_error_mm, self.config.init.rotation_error_rad);
+        let (p, r) = (
+            self.config.init.position_error_mm,
+            self.config.init.rotation_error_rad,
+        );
         let err: Vec6 = std::array::from_fn(|i| rng.symmetric() * if i < 3 { p } else { r });
         self.reset_with_error(&err)
     }
@@ -170,7 +173,9 @@ impl AssemblyEnv {
         );
         // The robot moves to the erroneous pose at constant speed, then the first observation is
         // a real sensor sample of the pre-loaded coupling.
-        let n = (self.config.init.approach_s / self.config.physics.dt_s).round().max(1.0) as usize;
+        let n = (self.config.init.approach_s / self.config.physics.dt_s)
+            .round()
+            .max(1.0) as usize;
         self.max_pen_m = 0.0;
         for i in 1..=n {
             let pose = start.lerp(&cmd, i as f64 / n as f64);
@@ -286,13 +291,17 @@ impl AssemblyEnv {
         let t = rel.translation / M_PER_MM;
         let r = rel.rotation.to_scaled_axis();
         let w = self.wrench;
-        [t.x, t.y, t.z, r.x, r.y, r.z, w[0], w[1], w[2], w[3], w[4], w[5]]
+        [
+            t.x, t.y, t.z, r.x, r.y, r.z, w[0], w[1], w[2], w[3], w[4], w[5],
+        ]
     }
 
     /// Actual pose of the peg group's sensor point relative to the hole frame: x, y, z in mm,
     /// rotation vector in rad (the commanded pose is in the observation).
     pub fn peg_pose(&self) -> Vec6 {
-        let rel = self.hole_frame.inv_mul(self.world.bodies[self.info.pegs].position());
+        let rel = self
+            .hole_frame
+            .inv_mul(self.world.bodies[self.info.pegs].position());
         let t = rel.translation / M_PER_MM;
         let r = rel.rotation.to_scaled_axis();
         [t.x, t.y, t.z, r.x, r.y, r.z]
@@ -329,7 +338,10 @@ impl AssemblyEnv {
             None
         };
         match what {
-            Some(w) => Err(SimError::Diverged { step: self.stats.steps + 1, what: w.into() }),
+            Some(w) => Err(SimError::Diverged {
+                step: self.stats.steps + 1,
+                what: w.into(),
+            }),
             None => Ok(()),
         }
     }

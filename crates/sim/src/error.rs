@@ -48,6 +48,21 @@ pub enum SimError {
         /// The underlying error.
         source: Box<SimError>,
     },
+    /// `snapshot` of an env whose episode began with `reset_with_errors`: it has no seed to
+    /// replay from.
+    #[error(
+        "the episode began with reset_with_errors and cannot be snapshotted; reset it with a seed"
+    )]
+    NotReplayable,
+    /// `restore` replayed an episode that did not end (or ended early) as recorded: the
+    /// snapshot was taken with another configuration or build.
+    #[error("replay diverged from the snapshot after {step} of {recorded} recorded actions")]
+    ReplayMismatch {
+        /// Actions replayed when the mismatch showed.
+        step: usize,
+        /// Actions in the snapshot.
+        recorded: usize,
+    },
     /// A thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

@@ -19,13 +19,19 @@ pub enum ConfigValue {
 fn number(key: &str, v: &ConfigValue) -> Result<f64, ConfigError> {
     match v {
         ConfigValue::Number(x) => Ok(*x),
-        _ => Err(ConfigError::Type { field: key.into(), expected: "a number" }),
+        _ => Err(ConfigError::Type {
+            field: key.into(),
+            expected: "a number",
+        }),
     }
 }
 
 fn count<T: TryFrom<u64>>(key: &str, v: &ConfigValue) -> Result<T, ConfigError> {
     let x = number(key, v)?;
-    let bad = || ConfigError::Type { field: key.into(), expected: "a non-negative integer" };
+    let bad = || ConfigError::Type {
+        field: key.into(),
+        expected: "a non-negative integer",
+    };
     if !(x.is_finite() && x >= 0.0 && x.fract() == 0.0) {
         return Err(bad());
     }
@@ -35,10 +41,15 @@ fn count<T: TryFrom<u64>>(key: &str, v: &ConfigValue) -> Result<T, ConfigError> 
 fn vec6(key: &str, v: &ConfigValue) -> Result<Vec6, ConfigError> {
     match v {
         ConfigValue::List(xs) if xs.len() == 6 => Ok(std::array::from_fn(|i| xs[i])),
-        ConfigValue::List(xs) => {
-            Err(ConfigError::Shape { field: key.into(), expected: 6, got: xs.len() })
-        }
-        _ => Err(ConfigError::Type { field: key.into(), expected: "6 numbers" }),
+        ConfigValue::List(xs) => Err(ConfigError::Shape {
+            field: key.into(),
+            expected: 6,
+            got: xs.len(),
+        }),
+        _ => Err(ConfigError::Type {
+            field: key.into(),
+            expected: "6 numbers",
+        }),
     }
 }
 
@@ -47,7 +58,10 @@ fn points(key: &str, v: &ConfigValue) -> Result<Vec<[f64; 2]>, ConfigError> {
         ConfigValue::Points(p) => Ok(p.clone()),
         // An empty list carries no shape; validation then reports the empty peg list.
         ConfigValue::List(xs) if xs.is_empty() => Ok(vec![]),
-        _ => Err(ConfigError::Type { field: key.into(), expected: "a list of (x, y) pairs" }),
+        _ => Err(ConfigError::Type {
+            field: key.into(),
+            expected: "a list of (x, y) pairs",
+        }),
     }
 }
 
@@ -158,13 +172,27 @@ mod tests {
     #[test]
     fn unknown_keys_and_wrong_kinds_name_the_field() {
         let mut c = SimConfig::paper();
-        let e = c.set("physics.frcition", &ConfigValue::Number(0.1)).unwrap_err();
-        assert!(e.to_string().contains("unknown field `physics.frcition`"), "{e}");
-        let e = c.set("compliance.k_hat", &ConfigValue::List(vec![1.0; 5])).unwrap_err();
-        assert!(e.to_string().contains("compliance.k_hat") && e.to_string().contains('5'), "{e}");
-        let e = c.set("episode.max_steps", &ConfigValue::Number(2.5)).unwrap_err();
+        let e = c
+            .set("physics.frcition", &ConfigValue::Number(0.1))
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("unknown field `physics.frcition`"),
+            "{e}"
+        );
+        let e = c
+            .set("compliance.k_hat", &ConfigValue::List(vec![1.0; 5]))
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("compliance.k_hat") && e.to_string().contains('5'),
+            "{e}"
+        );
+        let e = c
+            .set("episode.max_steps", &ConfigValue::Number(2.5))
+            .unwrap_err();
         assert!(e.to_string().contains("episode.max_steps"), "{e}");
-        let e = c.set("physics.friction", &ConfigValue::List(vec![])).unwrap_err();
+        let e = c
+            .set("physics.friction", &ConfigValue::List(vec![]))
+            .unwrap_err();
         assert!(e.to_string().contains("a number"), "{e}");
     }
 
@@ -174,7 +202,15 @@ mod tests {
         // Debug output of the config has one `name: value` per field.
         let dbg = format!("{:?}", SimConfig::paper());
         let fields = dbg.matches(": ").count();
-        let structs = ["geometry", "physics", "init", "compliance", "planner", "reward", "episode"];
+        let structs = [
+            "geometry",
+            "physics",
+            "init",
+            "compliance",
+            "planner",
+            "reward",
+            "episode",
+        ];
         assert_eq!(fields - structs.len(), CONFIG_KEYS.len(), "{dbg}");
     }
 }

@@ -18,4 +18,4 @@ pub use config::{GeometryConfig, InitConfig, PhysicsConfig, SimConfig};
 pub use env::{AssemblyEnv, Observation, StepInfo, StepResult};
 pub use error::SimError;
 pub use keys::{CONFIG_KEYS, ConfigValue};
-pub use vec::VecSim;
+pub use vec::{EnvSnapshot, VecSim};

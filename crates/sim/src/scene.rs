@@ -88,9 +88,16 @@ pub fn integration_parameters(p: &PhysicsConfig) -> IntegrationParameters {
 fn block_cuboids_mm(g: &GeometryConfig, holes: &[[f64; 2]]) -> Vec<([f64; 3], [f64; 3])> {
     let h = g.hole_side_mm / 2.0;
     let m = g.block_margin_mm;
-    let fold = |k: usize, f: fn(f64, f64) -> f64, init: f64| holes.iter().map(|c| c[k]).fold(init, f);
-    let (x0, x1) = (fold(0, f64::min, f64::INFINITY) - h - m, fold(0, f64::max, f64::NEG_INFINITY) + h + m);
-    let (y0, y1) = (fold(1, f64::min, f64::INFINITY) - h - m, fold(1, f64::max, f64::NEG_INFINITY) + h + m);
+    let fold =
+        |k: usize, f: fn(f64, f64) -> f64, init: f64| holes.iter().map(|c| c[k]).fold(init, f);
+    let (x0, x1) = (
+        fold(0, f64::min, f64::INFINITY) - h - m,
+        fold(0, f64::max, f64::NEG_INFINITY) + h + m,
+    );
+    let (y0, y1) = (
+        fold(1, f64::min, f64::INFINITY) - h - m,
+        fold(1, f64::max, f64::NEG_INFINITY) + h + m,
+    );
     let (d, c) = (g.hole_depth_mm, g.chamfer_mm);
     let mut out = layer_cuboids_mm(holes, h + c, [x0, x1, y0, y1], -d, 0.0);
     let t = g.floor_thickness_mm;
@@ -121,7 +128,11 @@ fn layer_cuboids_mm(
         v.sort_by(f64::total_cmp);
         v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     }
-    let in_hole = |x: f64, y: f64| holes.iter().any(|c| (x - c[0]).abs() < h && (y - c[1]).abs() < h);
+    let in_hole = |x: f64, y: f64| {
+        holes
+            .iter()
+            .any(|c| (x - c[0]).abs() < h && (y - c[1]).abs() < h)
+    };
     let cuboid = |xa: f64, xb: f64, ya: f64, yb: f64| {
         (
             [(xa + xb) / 2.0, (ya + yb) / 2.0, (z0 + z1) / 2.0],
@@ -176,7 +187,13 @@ fn chamfer_walls_mm(g: &GeometryConfig, holes: &[[f64; 2]]) -> Vec<Vec<[f64; 3]>
             out.push(
                 local
                     .iter()
-                    .map(|p| [centre[0] + cos * p[0] - sin * p[1], centre[1] + sin * p[0] + cos * p[1], p[2]])
+                    .map(|p| {
+                        [
+                            centre[0] + cos * p[0] - sin * p[1],
+                            centre[1] + sin * p[0] + cos * p[1],
+                            p[2],
+                        ]
+                    })
                     .collect(),
             );
         }
@@ -190,7 +207,11 @@ fn v3_mm(a: [f64; 3]) -> Vector {
 
 /// Inertia of the peg cuboids about the sensor point along body axes, kg·m² (diagonal only:
 /// enough to size the coupling damping).
-fn inertia_about_sensor(g: &GeometryConfig, pegs_local_mm: &[[f64; 2]], mass_each: f64) -> [f64; 3] {
+fn inertia_about_sensor(
+    g: &GeometryConfig,
+    pegs_local_mm: &[[f64; 2]],
+    mass_each: f64,
+) -> [f64; 3] {
     let (a, l) = (g.peg_side_mm * M_PER_MM, g.peg_length_mm * M_PER_MM);
     let mut i = [0.0; 3];
     for p in pegs_local_mm {
@@ -237,7 +258,9 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
             ColliderBuilder::convex_hull(&pts).expect("a chamfered wall is a non-degenerate solid")
         }));
     for col in shapes {
-        let col = col.friction(p.friction).friction_combine_rule(CoefficientCombineRule::Min);
+        let col = col
+            .friction(p.friction)
+            .friction_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(col, Some(block));
     }
 
@@ -255,16 +278,24 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     let peg_volume_m3 = (g.peg_side_mm * g.peg_side_mm * g.peg_length_mm) * 1e-9;
     let mass_each = peg_volume_m3 * g.peg_density_kg_m3;
     for q in &holes {
-        let col = ColliderBuilder::cuboid(hs * M_PER_MM, hs * M_PER_MM, g.peg_length_mm / 2.0 * M_PER_MM)
-            .translation(v3_mm([q[0], q[1], -g.peg_length_mm / 2.0]))
-            .density(g.peg_density_kg_m3)
-            .friction(p.friction)
-            .friction_combine_rule(CoefficientCombineRule::Min);
+        let col = ColliderBuilder::cuboid(
+            hs * M_PER_MM,
+            hs * M_PER_MM,
+            g.peg_length_mm / 2.0 * M_PER_MM,
+        )
+        .translation(v3_mm([q[0], q[1], -g.peg_length_mm / 2.0]))
+        .density(g.peg_density_kg_m3)
+        .friction(p.friction)
+        .friction_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(col, Some(pegs));
     }
     if g.holder_mass_kg > 0.0 {
         world.bodies[pegs].set_additional_mass_properties(
-            MassProperties::new(Vector::ZERO, g.holder_mass_kg, Vector::splat(holder_inertia(g))),
+            MassProperties::new(
+                Vector::ZERO,
+                g.holder_mass_kg,
+                Vector::splat(holder_inertia(g)),
+            ),
             true,
         );
     }
@@ -297,7 +328,10 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         let (k, c) = if i < 3 {
             (k_lin, c_lin)
         } else {
-            (k_ang, 2.0 * p.coupling_damping_ratio * (k_ang * inertia[i - 3]).sqrt())
+            (
+                k_ang,
+                2.0 * p.coupling_damping_ratio * (k_ang * inertia[i - 3]).sqrt(),
+            )
         };
         // Force-based: stiffness in N/m and N·m/rad, independent of the held mass.
         joint = joint
@@ -330,7 +364,9 @@ mod tests {
         let boxes = block_cuboids_mm(&g, &holes);
         // Points at hole centres are free; a point between holes is solid.
         let solid = |x: f64, y: f64, z: f64| {
-            boxes.iter().any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
+            boxes
+                .iter()
+                .any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
         };
         for h in &holes {
             assert!(!solid(h[0], h[1], -15.0));
@@ -338,7 +374,10 @@ mod tests {
             assert!(solid(h[0], h[1], -30.5), "floor under hole");
             assert!(solid(h[0] + 5.1, h[1], -15.0), "wall beside hole");
         }
-        assert!(solid(25.0, 20.0, -15.0), "the missing fourth corner is solid");
+        assert!(
+            solid(25.0, 20.0, -15.0),
+            "the missing fourth corner is solid"
+        );
         assert!(solid(0.0, 0.0, -1.0));
         // Volume of the block equals the bounding box minus the three holes.
         let vol: f64 = boxes.iter().map(|(_, h)| 8.0 * h[0] * h[1] * h[2]).sum();
@@ -348,14 +387,22 @@ mod tests {
 
     #[test]
     fn a_chamfer_leaves_a_ring_that_four_convex_walls_per_hole_fill() {
-        let g = GeometryConfig { chamfer_mm: 0.5, ..GeometryConfig::default() };
+        let g = GeometryConfig {
+            chamfer_mm: 0.5,
+            ..GeometryConfig::default()
+        };
         let holes = vec![[-25.0, -20.0], [25.0, -20.0], [-25.0, 20.0]];
         let boxes = block_cuboids_mm(&g, &holes);
         let solid = |x: f64, y: f64, z: f64| {
-            boxes.iter().any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
+            boxes
+                .iter()
+                .any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
         };
         for h in &holes {
-            assert!(!solid(h[0] + 5.25, h[1], -15.0), "the ring is left to the convex walls");
+            assert!(
+                !solid(h[0] + 5.25, h[1], -15.0),
+                "the ring is left to the convex walls"
+            );
             assert!(solid(h[0] + 5.6, h[1], -0.25), "cuboids beyond the ring");
         }
         let walls = chamfer_walls_mm(&g, &holes);
@@ -364,7 +411,10 @@ mod tests {
         for (w, h) in walls.iter().zip(holes.iter().flat_map(|h| [h; 4])) {
             for p in w {
                 let r = (p[0] - h[0]).abs().max((p[1] - h[1]).abs());
-                assert!((5.0 - 1e-9..=5.5 + 1e-9).contains(&r) && (-30.0..=0.0).contains(&p[2]), "{p:?}");
+                assert!(
+                    (5.0 - 1e-9..=5.5 + 1e-9).contains(&r) && (-30.0..=0.0).contains(&p[2]),
+                    "{p:?}"
+                );
             }
         }
     }

@@ -5,6 +5,11 @@
 //! (its action is ignored) and returns the new first observation with `info.autoreset` set.
 //! The seed of env i's k-th automatic reset is derived from the seed it was last reset with
 //! and k, so a batch replays exactly from `reset(seeds)`.
+//!
+//! Each env also records the actions of its current episode. `snapshot` returns that record
+//! with the autoreset bookkeeping and `restore` rebuilds the batch from it by replaying each
+//! episode from its seed: a killed training run resumes bit-identically without serialising
+//! the physics world (the world is a pure function of the episode seed and its actions).
 
 use crate::config::SimConfig;
 use crate::env::{AssemblyEnv, Observation, StepResult};
@@ -17,6 +22,8 @@ use rayon::prelude::*;
 pub struct VecSim {
     envs: Vec<AssemblyEnv>,
     autoreset: Vec<AutoresetState>,
+    /// Actions of each env's current episode; `None` after `reset_with_errors` (no seed).
+    history: Vec<Option<Vec<Vec6>>>,
     pool: rayon::ThreadPool,
 }
 
@@ -31,15 +38,42 @@ struct AutoresetState {
 impl AutoresetState {
     fn next_seed(&mut self) -> u64 {
         self.episodes += 1;
-        SplitMix64::new(self.seed ^ self.episodes.wrapping_mul(0xD1B5_4A32_D192_ED03)).next_u64()
+        self.episode_seed()
     }
+
+    /// Seed of the current episode: the reset seed, then one derived per automatic reset.
+    fn episode_seed(&self) -> u64 {
+        if self.episodes == 0 {
+            self.seed
+        } else {
+            SplitMix64::new(self.seed ^ self.episodes.wrapping_mul(0xD1B5_4A32_D192_ED03))
+                .next_u64()
+        }
+    }
+}
+
+/// Everything `VecSim::restore` needs to rebuild one env exactly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvSnapshot {
+    /// Seed the env was last reset with explicitly.
+    pub seed: u64,
+    /// Automatic resets since then.
+    pub episodes: u64,
+    /// Whether the episode ended on the last step (the next `step_autoreset` resets it).
+    pub pending: bool,
+    /// Actions applied since the current episode began (correction factors, unclipped).
+    pub actions: Vec<Vec6>,
 }
 
 impl VecSim {
     /// Builds `num_envs` environments and a pool of `threads` worker threads (≥ 1).
     pub fn new(config: SimConfig, num_envs: usize, threads: usize) -> Result<Self, SimError> {
         if num_envs == 0 {
-            return Err(SimError::Shape { what: "num_envs", expected: 1, got: 0 });
+            return Err(SimError::Shape {
+                what: "num_envs",
+                expected: 1,
+                got: 0,
+            });
         }
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
@@ -52,7 +86,13 @@ impl VecSim {
                 .map(|_| AssemblyEnv::new(config.clone()))
                 .collect::<Result<Vec<_>, _>>()
         })?;
-        Ok(Self { autoreset: vec![AutoresetState::default(); envs.len()], envs, pool })
+        let n = envs.len();
+        Ok(Self {
+            autoreset: vec![AutoresetState::default(); n],
+            history: vec![Some(Vec::new()); n],
+            envs,
+            pool,
+        })
     }
 
     /// Number of environments.
@@ -74,11 +114,18 @@ impl VecSim {
     pub fn reset(&mut self, seeds: &[u64]) -> Result<Vec<Observation>, SimError> {
         self.check_len("seeds", seeds.len())?;
         for (a, &seed) in self.autoreset.iter_mut().zip(seeds) {
-            *a = AutoresetState { seed, ..AutoresetState::default() };
+            *a = AutoresetState {
+                seed,
+                ..AutoresetState::default()
+            };
         }
+        self.history.iter_mut().for_each(|h| *h = Some(Vec::new()));
         let envs = &mut self.envs;
         Ok(self.pool.install(|| {
-            envs.par_iter_mut().zip(seeds).map(|(e, &s)| e.reset(s)).collect()
+            envs.par_iter_mut()
+                .zip(seeds)
+                .map(|(e, &s)| e.reset(s))
+                .collect()
         }))
     }
 
@@ -86,24 +133,34 @@ impl VecSim {
     /// random one: deterministic test episodes such as the paper's ±[0.2 mm, 0.5°] corners.
     pub fn reset_with_errors(&mut self, errors: &[Vec6]) -> Result<Vec<Observation>, SimError> {
         self.check_len("errors", errors.len())?;
-        if let Some((env, index, &value)) = errors
-            .iter()
-            .enumerate()
-            .find_map(|(e, row)| row.iter().enumerate().find(|(_, v)| !v.is_finite()).map(|(i, v)| (e, i, v)))
-        {
+        if let Some((env, index, &value)) = errors.iter().enumerate().find_map(|(e, row)| {
+            row.iter()
+                .enumerate()
+                .find(|(_, v)| !v.is_finite())
+                .map(|(i, v)| (e, i, v))
+        }) {
             let source = Box::new(SimError::NonFiniteAction { index, value });
             return Err(SimError::InEnv { env, source });
         }
+        self.history.iter_mut().for_each(|h| *h = None);
+        self.autoreset.iter_mut().for_each(|a| a.pending = false);
         let envs = &mut self.envs;
         Ok(self.pool.install(|| {
-            envs.par_iter_mut().zip(errors).map(|(e, err)| e.reset_with_error(err)).collect()
+            envs.par_iter_mut()
+                .zip(errors)
+                .map(|(e, err)| e.reset_with_error(err))
+                .collect()
         }))
     }
 
     /// Resets only env `i`.
     pub fn reset_one(&mut self, i: usize, seed: u64) -> Result<Observation, SimError> {
         self.check_index(i)?;
-        self.autoreset[i] = AutoresetState { seed, ..AutoresetState::default() };
+        self.autoreset[i] = AutoresetState {
+            seed,
+            ..AutoresetState::default()
+        };
+        self.history[i] = Some(Vec::new());
         Ok(self.envs[i].reset(seed))
     }
 
@@ -111,18 +168,23 @@ impl VecSim {
     /// (NEXT_STEP autoreset; see the module docs).
     pub fn step_autoreset(&mut self, actions: &[Vec6]) -> Result<Vec<StepResult>, SimError> {
         self.check_len("actions", actions.len())?;
-        let (envs, states) = (&mut self.envs, &mut self.autoreset);
+        let (envs, states, history) = (&mut self.envs, &mut self.autoreset, &mut self.history);
         let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
             envs.par_iter_mut()
                 .zip(states.par_iter_mut())
+                .zip(history.par_iter_mut())
                 .zip(actions)
-                .map(|((e, st), a)| {
+                .map(|(((e, st), h), a)| {
                     if st.pending || e.is_done() {
                         st.pending = false;
+                        *h = Some(Vec::new());
                         return Ok(e.autoreset(st.next_seed()));
                     }
                     let r = e.step(a)?;
                     st.pending = r.terminated || r.truncated;
+                    if let Some(h) = h {
+                        h.push(*a);
+                    }
                     Ok(r)
                 })
                 .collect()
@@ -133,18 +195,121 @@ impl VecSim {
     /// Steps every env with its action; the first failing env is named in the error.
     pub fn step(&mut self, actions: &[Vec6]) -> Result<Vec<StepResult>, SimError> {
         self.check_len("actions", actions.len())?;
-        let envs = &mut self.envs;
+        let (envs, states, history) = (&mut self.envs, &mut self.autoreset, &mut self.history);
         let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
-            envs.par_iter_mut().zip(actions).map(|(e, a)| e.step(a)).collect()
+            envs.par_iter_mut()
+                .zip(states.par_iter_mut())
+                .zip(history.par_iter_mut())
+                .zip(actions)
+                .map(|(((e, st), h), a)| {
+                    let r = e.step(a)?;
+                    st.pending = r.terminated || r.truncated;
+                    if let Some(h) = h {
+                        h.push(*a);
+                    }
+                    Ok(r)
+                })
+                .collect()
         });
         Self::name_failures(results)
     }
 
-    fn name_failures(results: Vec<Result<StepResult, SimError>>) -> Result<Vec<StepResult>, SimError> {
+    /// The state `restore` needs: per env, its autoreset bookkeeping and the actions of its
+    /// current episode. Fails for an env whose episode began with `reset_with_errors`.
+    pub fn snapshot(&self) -> Result<Vec<EnvSnapshot>, SimError> {
+        self.autoreset
+            .iter()
+            .zip(&self.history)
+            .enumerate()
+            .map(|(env, (st, h))| match h {
+                Some(actions) => Ok(EnvSnapshot {
+                    seed: st.seed,
+                    episodes: st.episodes,
+                    pending: st.pending,
+                    actions: actions.clone(),
+                }),
+                None => Err(SimError::InEnv {
+                    env,
+                    source: Box::new(SimError::NotReplayable),
+                }),
+            })
+            .collect()
+    }
+
+    /// Rebuilds every env from `snapshot()` output by replaying its current episode from the
+    /// episode's seed; returns the current observations. Afterwards stepping continues exactly
+    /// as it would have from the moment of the snapshot, bit for bit.
+    pub fn restore(&mut self, snapshots: &[EnvSnapshot]) -> Result<Vec<Observation>, SimError> {
+        self.check_len("snapshots", snapshots.len())?;
+        let envs = &mut self.envs;
+        let results: Vec<Result<Observation, SimError>> = self.pool.install(|| {
+            envs.par_iter_mut()
+                .zip(snapshots)
+                .map(|(e, s)| Self::replay(e, s))
+                .collect()
+        });
+        let obs = results
+            .into_iter()
+            .enumerate()
+            .map(|(env, r)| {
+                r.map_err(|e| SimError::InEnv {
+                    env,
+                    source: Box::new(e),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        for ((st, h), s) in self
+            .autoreset
+            .iter_mut()
+            .zip(&mut self.history)
+            .zip(snapshots)
+        {
+            *st = AutoresetState {
+                seed: s.seed,
+                episodes: s.episodes,
+                pending: s.pending,
+            };
+            *h = Some(s.actions.clone());
+        }
+        Ok(obs)
+    }
+
+    fn replay(e: &mut AssemblyEnv, s: &EnvSnapshot) -> Result<Observation, SimError> {
+        let seed = AutoresetState {
+            seed: s.seed,
+            episodes: s.episodes,
+            pending: false,
+        }
+        .episode_seed();
+        let mut obs = e.reset(seed);
+        let mismatch = |step| SimError::ReplayMismatch {
+            step,
+            recorded: s.actions.len(),
+        };
+        for (k, a) in s.actions.iter().enumerate() {
+            if e.is_done() {
+                return Err(mismatch(k));
+            }
+            obs = e.step(a)?.obs;
+        }
+        if e.is_done() != s.pending {
+            return Err(mismatch(s.actions.len()));
+        }
+        Ok(obs)
+    }
+
+    fn name_failures(
+        results: Vec<Result<StepResult, SimError>>,
+    ) -> Result<Vec<StepResult>, SimError> {
         results
             .into_iter()
             .enumerate()
-            .map(|(env, r)| r.map_err(|e| SimError::InEnv { env, source: Box::new(e) }))
+            .map(|(env, r)| {
+                r.map_err(|e| SimError::InEnv {
+                    env,
+                    source: Box::new(e),
+                })
+            })
             .collect()
     }
 
@@ -157,7 +322,11 @@ impl VecSim {
         if got == self.envs.len() {
             Ok(())
         } else {
-            Err(SimError::Shape { what, expected: self.envs.len(), got })
+            Err(SimError::Shape {
+                what,
+                expected: self.envs.len(),
+                got,
+            })
         }
     }
 
@@ -165,7 +334,11 @@ impl VecSim {
         if i < self.envs.len() {
             Ok(())
         } else {
-            Err(SimError::Shape { what: "env index", expected: self.envs.len(), got: i })
+            Err(SimError::Shape {
+                what: "env index",
+                expected: self.envs.len(),
+                got: i,
+            })
         }
     }
 }

@@ -18,7 +18,9 @@ fn push_offset_group(chamfer_mm: f64) -> (f64, f64) {
     pose.translation.x += 0.15e-3;
     pen = pen.max(common::move_to(&mut e, pose, 100));
     pose.translation.z -= 2.5e-3;
-    pen = pen.max(common::move_to(&mut e, pose, 1500)).max(common::hold(&mut e, pose, 500));
+    pen = pen
+        .max(common::move_to(&mut e, pose, 1500))
+        .max(common::hold(&mut e, pose, 500));
     (e.peg_depth_mm(), pen)
 }
 
@@ -28,13 +30,19 @@ fn a_half_millimetre_chamfer_guides_an_offset_group_into_the_holes() {
     // Past the 0.5 mm chamfer into the bore proper. The group then wedges (≈ 0.75 mm): with the
     // robot held 0.1 mm off the holes and no compliance law, the coupling's lateral pull tilts
     // the pegs into two-point contact, which is the jamming a real stiff robot shows.
-    assert!(depth > 0.6, "depth {depth} mm: the chamfer should have guided the pegs in");
+    assert!(
+        depth > 0.6,
+        "depth {depth} mm: the chamfer should have guided the pegs in"
+    );
     assert!(pen <= common::MAX_PENETRATION_M, "penetration {pen}");
 }
 
 #[test]
 fn without_a_chamfer_the_same_group_rests_on_the_rim() {
     let (depth, pen) = push_offset_group(0.0);
-    assert!(depth < 0.01, "depth {depth} mm: pegs entered without a chamfer");
+    assert!(
+        depth < 0.01,
+        "depth {depth} mm: pegs entered without a chamfer"
+    );
     assert!(pen <= common::MAX_PENETRATION_M, "penetration {pen}");
 }

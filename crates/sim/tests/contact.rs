@@ -17,11 +17,22 @@ fn assert_balance(e: &pead_sim::AssemblyEnv) {
     let c = common::contact_wrench_on_pegs(e);
     for k in 0..3 {
         let tol = (0.01 * c[k].abs()).max(0.05);
-        assert!((s[k] - c[k]).abs() <= tol, "F{k}: sensor {} vs contacts {} ({s:?} / {c:?})", s[k], c[k]);
+        assert!(
+            (s[k] - c[k]).abs() <= tol,
+            "F{k}: sensor {} vs contacts {} ({s:?} / {c:?})",
+            s[k],
+            c[k]
+        );
     }
     for k in 3..6 {
         let tol = (0.01 * c[k].abs()).max(0.05 * 0.03);
-        assert!((s[k] - c[k]).abs() <= tol, "M{}: sensor {} vs contacts {}", k - 3, s[k], c[k]);
+        assert!(
+            (s[k] - c[k]).abs() <= tol,
+            "M{}: sensor {} vs contacts {}",
+            k - 3,
+            s[k],
+            c[k]
+        );
     }
 }
 
@@ -48,7 +59,11 @@ fn pushing_sideways_against_a_wall_balances_sensor_and_contacts() {
     let pen = common::move_to(&mut e, pose, 200).max(common::hold(&mut e, pose, 300));
     assert!(pen <= common::MAX_PENETRATION_M, "penetration {pen}");
     let s = sensor::tared_wrench(e.world(), e.scene());
-    assert!(s[0] < -3.0, "the wall pushes the pegs back in −x: Fx {}", s[0]);
+    assert!(
+        s[0] < -3.0,
+        "the wall pushes the pegs back in −x: Fx {}",
+        s[0]
+    );
     assert_balance(&e);
 }
 
@@ -68,6 +83,10 @@ fn a_peg_group_offset_1mm_rests_on_the_top_face_under_a_50n_push() {
     let pen = common::move_to(&mut e, pose, 500).max(common::hold(&mut e, pose, 1000));
     let s = sensor::tared_wrench(e.world(), e.scene());
     assert!(s[2] > 45.0, "pushing with ≈ 50 N: Fz {}", s[2]);
-    assert!(e.peg_depth_mm() < 0.01, "pegs entered the block: depth {} mm", e.peg_depth_mm());
+    assert!(
+        e.peg_depth_mm() < 0.01,
+        "pegs entered the block: depth {} mm",
+        e.peg_depth_mm()
+    );
     assert!(pen <= common::MAX_PENETRATION_M, "penetration {pen}");
 }

@@ -28,15 +28,24 @@ fn fresh_and_reused_envs_give_bitwise_equal_trajectories() {
     trajectory(&mut reused, 7);
     let b = trajectory(&mut reused, 42);
     assert_eq!(a, b);
-    assert_ne!(a, trajectory(&mut reused, 43), "different seeds must differ");
+    assert_ne!(
+        a,
+        trajectory(&mut reused, 43),
+        "different seeds must differ"
+    );
 }
 
 fn batch(threads: usize) -> Vec<u64> {
     let n = 4;
     let mut sim = VecSim::new(SimConfig::paper(), n, threads).unwrap();
     let seeds: Vec<u64> = (100..100 + n as u64).collect();
-    let mut bits: Vec<u64> =
-        sim.reset(&seeds).unwrap().iter().flatten().map(|v| v.to_bits()).collect();
+    let mut bits: Vec<u64> = sim
+        .reset(&seeds)
+        .unwrap()
+        .iter()
+        .flatten()
+        .map(|v| v.to_bits())
+        .collect();
     for t in 0..20 {
         let acts: Vec<[f64; 6]> = (0..n).map(|i| actions(t, i)).collect();
         for r in sim.step(&acts).unwrap() {
@@ -56,10 +65,17 @@ fn vecsim_is_bitwise_identical_on_one_and_two_threads() {
 fn vecsim_reports_bad_actions_with_the_env_index() {
     let mut sim = VecSim::new(SimConfig::paper(), 2, 1).unwrap();
     sim.reset(&[0, 1]).unwrap();
-    let err = sim.step(&[[0.0; 6], [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]]).unwrap_err();
+    let err = sim
+        .step(&[[0.0; 6], [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]])
+        .unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("env 1") && msg.contains("action[1]"), "{msg}");
-    assert!(sim.step(&[[0.0; 6]]).unwrap_err().to_string().contains("expected 2"));
+    assert!(
+        sim.step(&[[0.0; 6]])
+            .unwrap_err()
+            .to_string()
+            .contains("expected 2")
+    );
 }
 
 fn autoreset_run(threads: usize) -> (Vec<u64>, usize) {
@@ -78,7 +94,11 @@ fn autoreset_run(threads: usize) -> (Vec<u64>, usize) {
                 resets += 1;
                 assert_eq!(r.reward, 0.0);
                 assert!(!r.terminated && !r.truncated);
-                assert!((r.obs[2] + 1.0).abs() <= 0.2 + 1e-9, "starts 1 mm deep: z {}", r.obs[2]);
+                assert!(
+                    (r.obs[2] + 1.0).abs() <= 0.2 + 1e-9,
+                    "starts 1 mm deep: z {}",
+                    r.obs[2]
+                );
             }
             last_done[i] = r.terminated || r.truncated;
             bits.extend(r.obs.iter().map(|v| v.to_bits()));
@@ -90,6 +110,66 @@ fn autoreset_run(threads: usize) -> (Vec<u64>, usize) {
 #[test]
 fn vecsim_autoresets_on_the_step_after_an_episode_ends_deterministically() {
     let (one, resets) = autoreset_run(1);
-    assert!(resets >= 2, "120 steps hold at least two episodes per env: {resets} resets");
+    assert!(
+        resets >= 2,
+        "120 steps hold at least two episodes per env: {resets} resets"
+    );
     assert_eq!(one, autoreset_run(2).0);
+}
+
+fn step_bits(sim: &mut VecSim, t: u32) -> Vec<u64> {
+    let acts: Vec<[f64; 6]> = (0..sim.len()).map(|i| actions(t, i)).collect();
+    let mut bits = vec![];
+    for r in sim.step_autoreset(&acts).unwrap() {
+        bits.extend(r.obs.iter().map(|v| v.to_bits()));
+        bits.extend([
+            r.reward.to_bits(),
+            r.terminated as u64,
+            r.info.autoreset as u64,
+        ]);
+    }
+    bits
+}
+
+#[test]
+fn restoring_a_snapshot_continues_bit_identically_across_autoresets() {
+    let mut original = VecSim::new(SimConfig::paper(), 3, 2).unwrap();
+    original.reset(&[11, 12, 13]).unwrap();
+    for t in 0..70 {
+        step_bits(&mut original, t);
+    }
+    let snap = original.snapshot().unwrap();
+    assert!(
+        snap.iter().any(|s| s.episodes > 0),
+        "70 steps cross an automatic reset"
+    );
+    let expected: Vec<u64> = (70..150)
+        .flat_map(|t| step_bits(&mut original, t))
+        .collect();
+
+    // A fresh batch on another thread count, as after a killed process.
+    let mut resumed = VecSim::new(SimConfig::paper(), 3, 1).unwrap();
+    resumed.restore(&snap).unwrap();
+    let got: Vec<u64> = (70..150).flat_map(|t| step_bits(&mut resumed, t)).collect();
+    assert_eq!(got, expected);
+}
+
+#[test]
+fn snapshot_refuses_episodes_without_a_seed_and_restore_detects_a_diverging_replay() {
+    let mut sim = VecSim::new(SimConfig::paper(), 1, 1).unwrap();
+    sim.reset_with_errors(&[[0.1, 0.0, 0.0, 0.0, 0.0, 0.0]])
+        .unwrap();
+    let err = sim.snapshot().unwrap_err().to_string();
+    assert!(
+        err.contains("env 0") && err.contains("reset_with_errors"),
+        "{err}"
+    );
+
+    sim.reset(&[3]).unwrap();
+    while !sim.step(&[[0.0; 6]]).unwrap()[0].terminated {}
+    let mut snap = sim.snapshot().unwrap();
+    assert!(snap[0].pending);
+    snap[0].actions.push([0.0; 6]); // one action past the episode's end
+    let err = sim.restore(&snap).unwrap_err().to_string();
+    assert!(err.contains("replay diverged"), "{err}");
 }

@@ -13,7 +13,11 @@ fn zero_error_insertion_slides_to_full_depth_with_under_1n() {
         let r = e.step(&[0.0; 6]).expect("finite action");
         let f = common::norm3(&r.obs[6..9]);
         if !r.terminated {
-            assert!(f < 1.0, "step {}: |F| = {f} N before bottoming", r.info.steps);
+            assert!(
+                f < 1.0,
+                "step {}: |F| = {f} N before bottoming",
+                r.info.steps
+            );
         }
         assert!(r.info.max_penetration_um <= 10.0);
         if r.terminated || r.truncated {
@@ -62,21 +66,36 @@ fn all_64_error_corners_stay_finite_bounded_and_relieve_lateral_force() {
         successes += success as usize;
         for o in &obs {
             assert!(o.iter().all(|v| v.is_finite()), "corner {corner}: {o:?}");
-            assert!(common::norm3(&o[6..9]) < 200.0, "corner {corner}: exploded {o:?}");
+            assert!(
+                common::norm3(&o[6..9]) < 200.0,
+                "corner {corner}: exploded {o:?}"
+            );
         }
         let lateral = |o: &[f64; 12]| (o[6] * o[6] + o[7] * o[7]).sqrt();
         let start = lateral(&obs[0]);
-        let later = obs[3..obs.len().min(10)].iter().map(lateral).fold(0.0, f64::max);
+        let later = obs[3..obs.len().min(10)]
+            .iter()
+            .map(lateral)
+            .fold(0.0, f64::max);
         // Some corners' translation and rotation errors cancel at the walls: no pre-load.
         if start > 1.0 {
             preloaded += 1;
-            assert!(later < 0.5 * start, "corner {corner}: lateral {start} N → {later} N");
+            assert!(
+                later < 0.5 * start,
+                "corner {corner}: lateral {start} N → {later} N"
+            );
         } else {
-            assert!(later < 1.0, "corner {corner}: lateral {start} N → {later} N");
+            assert!(
+                later < 1.0,
+                "corner {corner}: lateral {start} N → {later} N"
+            );
         }
         assert!(e.stats().steps > 0);
     }
-    assert!(preloaded >= 32, "only {preloaded}/64 corners pre-load the walls: test is vacuous");
+    assert!(
+        preloaded >= 32,
+        "only {preloaded}/64 corners pre-load the walls: test is vacuous"
+    );
     eprintln!(
         "fixed K̂ succeeded on {successes}/64 corners, {preloaded} pre-loaded, worst penetration {worst_pen:.2} µm"
     );

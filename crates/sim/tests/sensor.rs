@@ -23,7 +23,12 @@ fn hanging_pegs_read_weight_and_gravity_moment_untared() {
     let info = e.scene().clone();
     let raw = sensor::raw_wrench(e.world(), &info);
     let mg = info.mass_kg * 9.81;
-    assert!((raw[2] + mg).abs() <= 0.01 * mg, "Fz {} vs −m·g {}", raw[2], -mg);
+    assert!(
+        (raw[2] + mg).abs() <= 0.01 * mg,
+        "Fz {} vs −m·g {}",
+        raw[2],
+        -mg
+    );
     assert!(raw[0].abs() < 1e-3 * mg && raw[1].abs() < 1e-3 * mg);
     // (COM − sensor) × (−m·g ẑ): the COM sits off the sensor in x and y.
     let c = info.local_com_m;
@@ -70,7 +75,9 @@ fn deflection_under(load_axis: usize, load: f64) -> (Pose, [f64; 6]) {
     }
     common::hold(&mut e, pose, 1000);
     let w = e.world();
-    let rel = w.bodies[info.ee].position().inv_mul(w.bodies[info.pegs].position());
+    let rel = w.bodies[info.ee]
+        .position()
+        .inv_mul(w.bodies[info.pegs].position());
     (rel, sensor::raw_wrench(w, &info))
 }
 
@@ -91,9 +98,15 @@ fn coupling_is_the_configured_diagonal_stiffness() {
         let t = rel.translation;
         let defl = [t.x, t.y, t.z, r.x, r.y, r.z];
         // The flange is pulled toward the load: a +load on the pegs reads +load.
-        assert!((w[axis] - load).abs() < 1e-3 * load, "axis {axis}: sensor {w:?}");
+        assert!(
+            (w[axis] - load).abs() < 1e-3 * load,
+            "axis {axis}: sensor {w:?}"
+        );
         let k_eff = load / defl[axis];
-        assert!((k_eff / k - 1.0).abs() < 2e-3, "axis {axis}: k_eff {k_eff} vs {k}");
+        assert!(
+            (k_eff / k - 1.0).abs() < 2e-3,
+            "axis {axis}: k_eff {k_eff} vs {k}"
+        );
         // Cross-talk: the spring load any other deflection implies is < 1 % of the applied load,
         // comparing forces and moments over the 30 mm peg length.
         const LEVER_M: f64 = 0.03;
@@ -101,14 +114,21 @@ fn coupling_is_the_configured_diagonal_stiffness() {
             if j == axis {
                 continue;
             }
-            let k_j = if j < 3 { p.coupling_linear_stiffness_n_per_m } else { p.coupling_angular_stiffness_nm_per_rad };
+            let k_j = if j < 3 {
+                p.coupling_linear_stiffness_n_per_m
+            } else {
+                p.coupling_angular_stiffness_nm_per_rad
+            };
             let convert = match (axis < 3, j < 3) {
                 (true, false) => 1.0 / LEVER_M,
                 (false, true) => LEVER_M,
                 _ => 1.0,
             };
             let implied = k_j * d.abs() * convert;
-            assert!(implied < 0.01 * load, "axis {axis} leaks into {j}: {defl:?}");
+            assert!(
+                implied < 0.01 * load,
+                "axis {axis} leaks into {j}: {defl:?}"
+            );
         }
     }
 }

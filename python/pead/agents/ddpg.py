@@ -6,7 +6,9 @@ One file, cleanrl style: hyperparameters as a dataclass, an agent with ``act`` /
 from __future__ import annotations
 
 import copy
+import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -140,12 +142,21 @@ OBS_SCALE = np.array([1, 1, 30, 0.01, 0.01, 0.01, 10, 10, 10, 1, 1, 1], np.float
 
 @dataclass
 class TrainConfig:
-    """One DDPG training run."""
+    """One training run (shared by DDPG and PPO)."""
 
     mode: str = "pead"
     """"6d", "3d" (the paper's reduced space, eq. 16) or "pead" (3-D, then extended to 6-D)."""
-    extend_at: int = 150
-    """PEAD: episode after which the networks are extended (paper: 150 for DDPG)."""
+    stages: str = ""
+    """Beyond the paper: action spaces trained in turn, e.g. "1d,3d,6d" (overrides mode)."""
+    extend_at: str = "150"
+    """Episode(s) after which to extend, e.g. "150" or "50,150" (paper: 150 for DDPG, 800 for
+    PPO), or "auto" for the plateau rule (plateau_* options)."""
+    plateau_window: int = 20
+    """auto: episodes in the moving mean of the reward."""
+    plateau_patience: int = 30
+    """auto: extend once the moving mean has not improved for this many episodes."""
+    plateau_tol: float = 0.01
+    """auto: an improvement must beat the best moving mean by this fraction of it."""
     episodes: int = 300
     """Episodes to train."""
     num_envs: int = 4
@@ -156,70 +167,91 @@ class TrainConfig:
     """Seed of torch, numpy and the environments."""
     preset: str = "paper"
     """Task preset: "paper" or "hard"."""
-    out: str = "runs/ddpg"
-    """Run directory: progress.csv, reward.png, config.json."""
+    out: str = ""
+    """Run directory (default runs/ALGO-MODE-PRESET-sSEED)."""
     device: str = "cpu"
     """torch device: "cpu", "cuda" or "auto"."""
+    checkpoint_every: int = 50
+    """Episodes between resumable checkpoints (a killed run loses at most this many)."""
+
+    def run_dir(self, algo: str) -> str:
+        """``out``, or the default name of this run."""
+        return self.out or f"runs/{algo}-{self.stages.replace(',', '-') or self.mode}-{self.preset}-s{self.seed}"
+
+    def plan(self):
+        """The stages and the extension rule (``pead.training``)."""
+        from pead.training import PlateauRule, StagePlan
+
+        return StagePlan.parse(self.mode, self.stages, self.extend_at), \
+            PlateauRule(self.plateau_window, self.plateau_patience, self.plateau_tol)
 
 
-def train(tc: TrainConfig, cfg: DDPGConfig | None = None) -> list[dict]:
-    """Trains DDPG in ``tc.mode``; returns the per-episode rows also written to progress.csv."""
-    import json
-    import time
+def train(tc: TrainConfig, cfg: DDPGConfig | None = None, resume: bool = False) -> list[dict]:
+    """Trains DDPG through ``tc``'s stages; returns the per-episode rows (also progress.csv).
+    With ``resume`` it continues the run in ``tc.out`` from its last checkpoint, bit-identically."""
     from dataclasses import asdict
-    from pathlib import Path
 
-    from pead import _native
+    from pead import training
     from pead.envs import AssemblyVecEnv
-    from pead.logging_utils import ProgressLog, plot_rewards
+    from pead.logging_utils import plot_rewards
 
-    if tc.mode not in ("6d", "3d", "pead"):
-        raise ValueError(f"mode must be 6d, 3d or pead, got {tc.mode!r}")
     cfg = cfg or DDPGConfig()
-    device = ("cuda" if torch.cuda.is_available() else "cpu") if tc.device == "auto" else tc.device
-    out = Path(tc.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps({"train": asdict(tc), "ddpg": asdict(cfg)}, indent=2))
-    f, ext = _native.paper_action_mapping()
+    plan, rule = tc.plan()
+    device = training.resolve_device(tc.device)
+    out = tc.run_dir("ddpg")
+    run = training.Run(out, {"algo": "ddpg", "train": asdict(tc), "ddpg": asdict(cfg)}, tc.episodes,
+                       tc.checkpoint_every, resume)
+    st = run.state
+    k = int(st["stage"]) if st else 0
     env = AssemblyVecEnv(num_envs=tc.num_envs, preset=tc.preset, threads=tc.threads)
     bound = float(env.config.compliance.action_ub)
-    agent = DDPGAgent(12, 6 if tc.mode == "6d" else 3, bound, cfg, tc.seed, device=device)
-    log = ProgressLog(out)
-    obs, _ = env.reset(seed=tc.seed)
-    obs = obs / OBS_SCALE
-    n = tc.num_envs
-    ep_ret = np.zeros(n)
-    finished = 0
-    opt_time = ext_time = 0.0
-    t0 = time.perf_counter()
-    while finished < tc.episodes:
+    agent = DDPGAgent(12, plan.reduction(k).shape[1], bound, cfg, tc.seed, device=device)
+    if st:
+        agent.load_state_dict(st["agent"])
+        agent.buffer.load_state_dict(st["buffer"])
+        training.set_rng_state(agent.rng, st["rng"]["noise"])
+        torch.set_rng_state(st["rng"]["torch"])
+        obs, ep_ret = st["obs"].numpy(), st["ep_ret"].numpy()
+        env.restore(st["env"])
+        opt_time, ext_time, stage_start = float(st["opt_time_s"]), float(st["extension_time_s"]), int(st["stage_start"])
+    else:
+        obs = env.reset(seed=tc.seed)[0] / OBS_SCALE
+        ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
+    ext_k = plan.extension(k)
+
+    def snapshot() -> dict:
+        return {"algo": "ddpg", "stage": k, "stage_start": stage_start, "extension": torch.from_numpy(ext_k),
+                "agent": agent.state_dict(), "buffer": agent.buffer.state_dict(),
+                "rng": {"noise": training.rng_state(agent.rng), "torch": torch.get_rng_state()},
+                "obs": torch.from_numpy(obs), "ep_ret": torch.from_numpy(ep_ret), "env": env.snapshot(),
+                "opt_time_s": opt_time, "extension_time_s": ext_time}
+
+    while run.episodes < tc.episodes:
         a = agent.act(obs)
-        a_full = a if agent.act_dim == 6 else a @ ext
-        nxt, rew, term, trunc, info = env.step(a_full.astype(np.float32))
+        nxt, rew, term, trunc, info = env.step((a @ ext_k).astype(np.float32))
         nxt = nxt / OBS_SCALE
         live = ~info["autoreset"]  # NEXT_STEP: the reset step is not a transition
+        run.steps += int(live.sum())
         agent.buffer.add(obs[live], a[live], rew[live], nxt[live], term[live].astype(np.float32))
         ep_ret[live] += rew[live]
         for i in np.flatnonzero(live & (term | trunc)):
-            finished += 1
-            log.episode(finished, ep_ret[i], info, i, action_dim=agent.act_dim, wall_time_s=time.perf_counter() - t0,
-                        opt_time_s=opt_time, extension_time_s=ext_time)
+            run.episode(ep_ret[i], info, i, action_dim=agent.act_dim, opt_time_s=opt_time, extension_time_s=ext_time)
             ep_ret[i] = 0.0
-            if tc.mode == "pead" and finished == tc.extend_at and agent.act_dim == 3:
+            if plan.due(k, run.episodes, [r["reward"] for r in run.rows[stage_start:]], rule):
                 te = time.perf_counter()
-                agent.extend(f, ext)
+                agent.extend(*plan.step_mapping(k))
+                k, stage_start, ext_k = k + 1, run.episodes, plan.extension(k + 1)
                 ext_time += time.perf_counter() - te
-        if finished >= cfg.learning_starts_episode and agent.buffer.size >= cfg.batch_size:
+        if run.episodes >= cfg.learning_starts_episode and agent.buffer.size >= cfg.batch_size:
             tu = time.perf_counter()
             for _ in range(int(live.sum())):
-                agent.update(agent.buffer.sample(cfg.batch_size))
+                run.losses(agent.update(agent.buffer.sample(cfg.batch_size)))
             opt_time += time.perf_counter() - tu
         obs = nxt
+        if run.checkpoint_due():
+            run.checkpoint(snapshot())
+    run.checkpoint(snapshot(), complete=True)
     env.close()
-    log.close()
-    from pead.checkpoint import save_checkpoint
-
-    save_checkpoint(out / "checkpoint.pt", {"agent": agent.state_dict(), "episodes": finished})
-    plot_rewards(log.rows, out / "reward.png", f"DDPG {tc.mode} ({tc.preset}, seed {tc.seed})",
-                 tc.extend_at if tc.mode == "pead" else None)
-    return log.rows
+    run.close()
+    plot_rewards(run.rows, Path(out) / "reward.png", f"DDPG {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
+    return run.rows

@@ -131,6 +131,17 @@ class PPOAgent:
         self.old_actor.load_state_dict(self.actor.state_dict())
         return {"losses/policy_loss": pi_loss.item(), "losses/value_loss": v_loss.item()}
 
+    def state_dict(self) -> dict:
+        """Actors, critic and optimizers as tensors (see ``pead.checkpoint``)."""
+        return {"act_dim": self.act_dim, "actor": self.actor.state_dict(), "old_actor": self.old_actor.state_dict(),
+                "critic": self.critic.state_dict(), "actor_opt": self.actor_opt.state_dict(),
+                "critic_opt": self.critic_opt.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restores ``state_dict()`` into an agent of the same action dimension."""
+        for name in ("actor", "old_actor", "critic", "actor_opt", "critic_opt"):
+            getattr(self, name).load_state_dict(state[name])
+
     def extend(self, ext: np.ndarray) -> None:
         """PEAD: both heads of online and old actor, W·pinv(F) → W (eq. 18). The mean is exact
         for any F; the log-std head gets the same map, which for the paper's F copies each
@@ -156,72 +167,81 @@ def gae(rew: np.ndarray, val: np.ndarray, next_val: np.ndarray, term: np.ndarray
     return adv
 
 
-def train(tc, cfg: PPOConfig | None = None) -> list[dict]:
-    """Trains PPO in ``tc.mode`` (a ``pead.agents.ddpg.TrainConfig``); returns the episode rows."""
-    import json
+def train(tc, cfg: PPOConfig | None = None, resume: bool = False) -> list[dict]:
+    """Trains PPO through the stages of ``tc`` (a ``pead.agents.ddpg.TrainConfig``); returns the
+    episode rows. Checkpoints fall on memory boundaries (after an update), so a resumed run
+    needs no half-filled memory and continues bit-identically."""
     from pathlib import Path
 
-    from pead import _native
+    from pead import training
     from pead.agents.ddpg import OBS_SCALE
-    from pead.checkpoint import save_checkpoint
     from pead.envs import AssemblyVecEnv
-    from pead.logging_utils import ProgressLog, plot_rewards
+    from pead.logging_utils import plot_rewards
 
-    if tc.mode not in ("6d", "3d", "pead"):
-        raise ValueError(f"mode must be 6d, 3d or pead, got {tc.mode!r}")
     cfg = cfg or PPOConfig()
-    out = Path(tc.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps({"train": asdict(tc), "ppo": asdict(cfg)}, indent=2))
-    _, ext = _native.paper_action_mapping()
+    plan, rule = tc.plan()
+    device = training.resolve_device(tc.device)
+    out = tc.run_dir("ppo")
+    run = training.Run(out, {"algo": "ppo", "train": asdict(tc), "ppo": asdict(cfg)}, tc.episodes,
+                       tc.checkpoint_every, resume)
+    st = run.state
+    k = int(st["stage"]) if st else 0
     env = AssemblyVecEnv(num_envs=tc.num_envs, preset=tc.preset, threads=tc.threads)
-    agent = PPOAgent(12, 6 if tc.mode == "6d" else 3, cfg, tc.seed)
+    agent = PPOAgent(12, plan.reduction(k).shape[1], cfg, tc.seed, device)
     rng = np.random.default_rng(tc.seed)
-    log = ProgressLog(out)
+    if st:
+        agent.load_state_dict(st["agent"])
+        training.set_rng_state(rng, st["rng"]["minibatch"])
+        torch.set_rng_state(st["rng"]["torch"])
+        obs, ep_ret = st["obs"].numpy(), st["ep_ret"].numpy()
+        env.restore(st["env"])
+        opt_time, ext_time, stage_start = float(st["opt_time_s"]), float(st["extension_time_s"]), int(st["stage_start"])
+    else:
+        obs = env.reset(seed=tc.seed)[0] / OBS_SCALE
+        ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
     n, T = tc.num_envs, cfg.rollout_steps
-    obs = env.reset(seed=tc.seed)[0] / OBS_SCALE
-    ep_ret = np.zeros(n)
-    finished = 0
-    opt_time = ext_time = 0.0
-    t0 = time.perf_counter()
-    while finished < tc.episodes:
-        if tc.mode == "pead" and finished >= tc.extend_at and agent.act_dim == 3:
+    while run.episodes < tc.episodes:
+        # Right after a sync, before the next memory is sampled: the paper's extension moment.
+        if plan.due(k, run.episodes, [r["reward"] for r in run.rows[stage_start:]], rule):
             te = time.perf_counter()
-            agent.extend(ext)
+            agent.extend(plan.step_mapping(k)[1])
+            k, stage_start = k + 1, run.episodes
             ext_time += time.perf_counter() - te
-        d = agent.act_dim
-        m = {k: np.zeros((T, n) + s, np.float32) for k, s in
+        ext_k, d = plan.extension(k), agent.act_dim
+        m = {key: np.zeros((T, n) + shape, np.float32) for key, shape in
              (("obs", (12,)), ("next", (12,)), ("act", (d,)), ("logp", ()), ("rew", ()), ("term", ()),
               ("end", ()), ("valid", ()))}
         for t in range(T):
             a, logp = agent.sample(obs)
-            a_full = a if d == 6 else a @ ext
-            nxt, rew, term, trunc, info = env.step(a_full.astype(np.float32))
+            nxt, rew, term, trunc, info = env.step((a @ ext_k).astype(np.float32))
             nxt = nxt / OBS_SCALE
             live = ~info["autoreset"]
-            for k, v in (("obs", obs), ("next", nxt), ("act", a), ("logp", logp), ("rew", rew),
-                         ("term", term), ("end", term | trunc), ("valid", live)):
-                m[k][t] = v
+            run.steps += int(live.sum())
+            for key, v in (("obs", obs), ("next", nxt), ("act", a), ("logp", logp), ("rew", rew),
+                           ("term", term), ("end", term | trunc), ("valid", live)):
+                m[key][t] = v
             ep_ret[live] += rew[live]
             for i in np.flatnonzero(live & (term | trunc)):
-                finished += 1
-                log.episode(finished, ep_ret[i], info, i, action_dim=d, wall_time_s=time.perf_counter() - t0,
-                            opt_time_s=opt_time, extension_time_s=ext_time)
+                run.episode(ep_ret[i], info, i, action_dim=d, opt_time_s=opt_time, extension_time_s=ext_time)
                 ep_ret[i] = 0.0
             obs = nxt
         tu = time.perf_counter()
-        flat = lambda k: m[k].reshape((T * n,) + m[k].shape[2:])  # noqa: E731
+        flat = lambda key: m[key].reshape((T * n,) + m[key].shape[2:])  # noqa: E731
         val = agent.value(flat("obs")).reshape(T, n)
         next_val = agent.value(flat("next")).reshape(T, n)
         adv = gae(m["rew"], val, next_val, m["term"], m["end"], m["valid"].astype(bool), cfg.gamma, cfg.gae_lambda)
         keep = flat("valid").astype(bool)
-        agent.update(flat("obs")[keep], flat("act")[keep], flat("logp")[keep], adv.reshape(-1)[keep],
-                     (adv + val).reshape(-1)[keep], rng)
+        run.losses(agent.update(flat("obs")[keep], flat("act")[keep], flat("logp")[keep], adv.reshape(-1)[keep],
+                                (adv + val).reshape(-1)[keep], rng))
         opt_time += time.perf_counter() - tu
+        if run.checkpoint_due() or run.episodes >= tc.episodes:
+            run.checkpoint({"algo": "ppo", "stage": k, "stage_start": stage_start,
+                            "extension": torch.from_numpy(ext_k), "agent": agent.state_dict(),
+                            "rng": {"minibatch": training.rng_state(rng), "torch": torch.get_rng_state()},
+                            "obs": torch.from_numpy(obs), "ep_ret": torch.from_numpy(ep_ret),
+                            "env": env.snapshot(), "opt_time_s": opt_time, "extension_time_s": ext_time},
+                           complete=run.episodes >= tc.episodes)
     env.close()
-    log.close()
-    save_checkpoint(out / "checkpoint.pt", {"actor": agent.actor.state_dict(), "critic": agent.critic.state_dict(),
-                                            "act_dim": agent.act_dim, "episodes": finished})
-    plot_rewards(log.rows, out / "reward.png", f"PPO {tc.mode} ({tc.preset}, seed {tc.seed})",
-                 tc.extend_at if tc.mode == "pead" else None)
-    return log.rows
+    run.close()
+    plot_rewards(run.rows, Path(out) / "reward.png", f"PPO {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
+    return run.rows

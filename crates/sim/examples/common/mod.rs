@@ -18,19 +18,47 @@ pub fn arg(name: &str, default: &str) -> String {
 pub fn config_from_args() -> (String, SimConfig) {
     let preset = arg("--preset", "paper");
     let mut c = SimConfig::preset(&preset).expect("--preset is paper or hard");
-    let get = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect("PEAD_* is a number"));
-    if let Some(v) = get("PEAD_DT_S") { c.physics.dt_s = v; }
-    if let Some(v) = get("PEAD_ITERS") { c.physics.solver_iterations = v as usize; }
-    if let Some(v) = get("PEAD_PGS") { c.physics.pgs_iterations = v as usize; }
-    if let Some(v) = get("PEAD_PRED_MM") { c.physics.prediction_distance_mm = v; }
-    if let Some(v) = get("PEAD_FREQ_HZ") { c.physics.contact_frequency_hz = v; }
-    if let Some(v) = get("PEAD_FRICTION") { c.physics.friction = v; }
-    if let Some(v) = get("PEAD_POS_ERR_MM") { c.init.position_error_mm = v; }
-    if let Some(v) = get("PEAD_ROT_ERR_DEG") { c.init.rotation_error_rad = v.to_radians(); }
-    if let Some(v) = get("PEAD_K_LIN") { c.physics.coupling_linear_stiffness_n_per_m = v; }
-    if let Some(v) = get("PEAD_K_ROT") { c.physics.coupling_angular_stiffness_nm_per_rad = v; }
-    if let Some(v) = get("PEAD_F_LIMIT") { c.episode.force_limit_n = v; }
-    if let Some(v) = get("PEAD_M_LIMIT") { c.episode.moment_limit_nm = v; }
+    let get = |k: &str| {
+        std::env::var(k)
+            .ok()
+            .map(|v| v.parse::<f64>().expect("PEAD_* is a number"))
+    };
+    if let Some(v) = get("PEAD_DT_S") {
+        c.physics.dt_s = v;
+    }
+    if let Some(v) = get("PEAD_ITERS") {
+        c.physics.solver_iterations = v as usize;
+    }
+    if let Some(v) = get("PEAD_PGS") {
+        c.physics.pgs_iterations = v as usize;
+    }
+    if let Some(v) = get("PEAD_PRED_MM") {
+        c.physics.prediction_distance_mm = v;
+    }
+    if let Some(v) = get("PEAD_FREQ_HZ") {
+        c.physics.contact_frequency_hz = v;
+    }
+    if let Some(v) = get("PEAD_FRICTION") {
+        c.physics.friction = v;
+    }
+    if let Some(v) = get("PEAD_POS_ERR_MM") {
+        c.init.position_error_mm = v;
+    }
+    if let Some(v) = get("PEAD_ROT_ERR_DEG") {
+        c.init.rotation_error_rad = v.to_radians();
+    }
+    if let Some(v) = get("PEAD_K_LIN") {
+        c.physics.coupling_linear_stiffness_n_per_m = v;
+    }
+    if let Some(v) = get("PEAD_K_ROT") {
+        c.physics.coupling_angular_stiffness_nm_per_rad = v;
+    }
+    if let Some(v) = get("PEAD_F_LIMIT") {
+        c.episode.force_limit_n = v;
+    }
+    if let Some(v) = get("PEAD_M_LIMIT") {
+        c.episode.moment_limit_nm = v;
+    }
     if let Err(e) = c.validate() {
         panic!("{e}");
     }
