@@ -1,5 +1,5 @@
-"""The ``pead`` command: ``pead train`` (DDPG or PPO through 6d / 3d / pead or custom stages,
-resumable), ``pead eval`` and ``pead demo``."""
+"""The ``pead`` command: ``train`` (DDPG or PPO through 6d / 3d / pead or custom stages,
+resumable), ``eval``, ``demo``, ``sweep``, ``report`` and ``reproduce``."""
 
 from __future__ import annotations
 
@@ -87,6 +87,62 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _overrides(pairs: list[str]) -> dict:
+    import tomllib
+
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep:
+            raise SystemExit(f"pead: --set needs KEY=VALUE, got {pair!r}")
+        try:
+            out[key] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key] = value  # a bare word is a string
+    return out
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from pead.sweep import sweep
+
+    results = sweep(args.spec, args.out, args.engine, args.workers, args.address, _overrides(args.set))
+    failed = [r["name"] for r in results if "error" in r]
+    print(f"{len(results) - len(failed)} runs done, {len(failed)} failed; runs in {args.out}/runs")
+    return 1 if failed else 0
+
+
+def _report_cmd(args: argparse.Namespace) -> int:
+    from pead.report import report
+
+    out = report(args.sweep_dir)
+    print((out / "report.md").read_text(), end="")
+    print(f"wrote {out}/report.md, runs.csv, groups.csv and the figures")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from pead.report import report
+    from pead.sweep import sweep
+
+    spec = Path(args.spec)
+    out = args.out or f"runs/reproduce-{args.preset}"
+    t = time.perf_counter()
+    results = sweep(spec, out, args.engine, args.workers, args.address, {"preset": args.preset})
+    minutes = (time.perf_counter() - t) / 60
+    rep = report(out)
+    print(f"study on {args.preset}: {len(results)} runs in {minutes:.1f} min; report in {rep}/report.md")
+    return 1 if any("error" in r for r in results) else 0
+
+
+def _add_engine_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--engine", default="local", choices=["local", "ray"],
+                   help="local worker processes, or Ray tasks (pip install 'pead[ray]') (default: local)")
+    p.add_argument("--workers", type=int, default=None, help="local workers (default: cores // threads per run)")
+    p.add_argument("--address", default=None, help="Ray cluster address, e.g. ray://head:10001 (default: a local Ray)")
+
+
 def main(argv: list[str] | None = None) -> int:
     from pead.agents.ddpg import TrainConfig
 
@@ -106,8 +162,24 @@ def main(argv: list[str] | None = None) -> int:
     ev.add_argument("run_dir", help="run directory holding config.json and checkpoint.pt")
     ev.add_argument("--preset", default=None, choices=["paper", "hard"], help="task preset (default: the run's)")
     ev.add_argument("--episodes", type=int, default=100, help="held-out test episodes (default: 100)")
+    sw = sub.add_parser("sweep", help="run a TOML sweep spec (grid over algo, mode, seeds, hyperparameters)")
+    sw.add_argument("spec", help="TOML spec (see pead.sweep and experiments/)")
+    sw.add_argument("--out", required=True, help="sweep directory; re-running skips finished runs")
+    sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a setting in every run, e.g. --set preset=hard (repeatable)")
+    _add_engine_args(sw)
+    rp = sub.add_parser("report", help="tables, Fig. 6 curves, Table I times and claim verdicts of a sweep")
+    rp.add_argument("sweep_dir", help="a directory written by pead sweep")
+    default_spec = Path(__file__).resolve().parents[2] / "experiments" / "paper.toml"
+    rr = sub.add_parser("reproduce", help="the paper's study (Fig. 6, Table I, Fig. 7/8) on one preset, then its report")
+    rr.add_argument("--preset", default="paper", choices=["paper", "hard"], help="task preset (default: paper)")
+    rr.add_argument("--spec", default=str(default_spec), help=f"study spec (default: {default_spec.name})")
+    rr.add_argument("--out", default="", help="sweep directory (default: runs/reproduce-PRESET)")
+    _add_engine_args(rr)
     args = parser.parse_args(argv)
-    return {"train": _train, "eval": _eval, "demo": _demo}[args.cmd](args)
+    commands = {"train": _train, "eval": _eval, "demo": _demo, "sweep": _sweep, "report": _report_cmd,
+                "reproduce": _reproduce}
+    return commands[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -112,18 +112,23 @@ def load_policy(run_dir: str | Path, untrained: bool = False) -> Policy:
     return act
 
 
-def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100) -> dict[str, Any]:
-    """Trained policy vs fixed K̂ vs the untrained policy on the same held-out seeds, and trained
-    vs fixed K̂ at the two corner errors; writes eval.json, eval.md and the corner plots."""
+def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100, seed: int = 10_000,
+            baselines: bool = True) -> dict[str, Any]:
+    """Trained policy vs fixed K̂ vs the untrained policy on the same held-out seeds (``seed`` +
+    i; without ``baselines`` the trained policy only), and trained vs fixed K̂ at the two corner
+    errors; writes eval.json, eval.md and the corner plots."""
     import matplotlib.pyplot as plt
 
     from pead.viz import plot_episode
 
     run_dir = Path(run_dir)
     preset = preset or json.loads((run_dir / "config.json").read_text())["train"]["preset"]
-    policies = {"trained": load_policy(run_dir), "fixed_k_hat": fixed_k_hat,
-                "untrained": load_policy(run_dir, untrained=True)}
-    res: dict[str, Any] = {"preset": preset, "held_out": {k: run_episodes(p, preset, episodes) for k, p in policies.items()},
+    policies = {"trained": load_policy(run_dir), "fixed_k_hat": fixed_k_hat}
+    if baselines:
+        policies["untrained"] = load_policy(run_dir, untrained=True)
+    held = ["trained", "fixed_k_hat", "untrained"] if baselines else ["trained"]
+    res: dict[str, Any] = {"preset": preset, "seed": seed,
+                           "held_out": {k: run_episodes(policies[k], preset, episodes, seed) for k in held},
                            "corners": {}}
     for corner, error in CORNERS.items():
         axes: Any = None

@@ -1,0 +1,312 @@
+"""``pead report SWEEP_DIR``: aggregates a sweep's runs into tables (CSV + Markdown), the
+paper's Fig. 6 reward curves (mean over seeds with the min–max band), Table I times, the
+Fig. 7/8 corner episodes and a verdict per claim of the paper.
+
+Metrics, per run and then mean ± std over seeds:
+- final reward: mean episode reward over the last 10 % of episodes;
+- episodes to 90 % of final: first episode where the 10-episode moving mean reaches 0.9 × the
+  final reward (the paper's data-efficiency; it degenerates when the first episodes already
+  score 90 % of the final, as on this task, hence also)
+- episodes to 90 % of gain: where the moving mean first covers 90 % of the way from its first
+  value to the final reward;
+- times: optimisation + extension (the paper's Table I) and wall-clock;
+- test episodes: success, peak |F| and |M| pooled over the seeds' held-out episodes.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pead.sweep import run_summaries
+
+SMOOTH = 10
+
+
+def _progress(run_dir: Path) -> dict[str, np.ndarray]:
+    with open(run_dir / "progress.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    return {k: np.array([float(r[k] == "True") if r[k] in ("True", "False") else float(r[k]) for r in rows])
+            for k in rows[0]}
+
+
+def _smooth(x: np.ndarray) -> np.ndarray:
+    if len(x) < SMOOTH:
+        return x.copy()
+    return np.convolve(x, np.ones(SMOOTH) / SMOOTH, mode="valid")
+
+
+def run_metrics(reward: np.ndarray) -> dict[str, float]:
+    """Final reward and the two data-efficiency measures of one run's reward curve."""
+    final = float(reward[-max(1, len(reward) // 10):].mean())
+    m = _smooth(reward)
+    offset = SMOOTH - 1 if len(reward) >= SMOOTH else 0  # m[j] averages episodes j+1 … j+SMOOTH
+    reach = np.flatnonzero(m >= 0.9 * final) if final > 0 else np.array([], int)
+    gain = np.flatnonzero(m >= m[0] + 0.9 * (final - m[0])) if final > m[0] else np.array([0])
+    return {"final_reward": final,
+            "episodes_to_90pct_final": float(reach[0] + offset + 1) if len(reach) else float("nan"),
+            "episodes_to_90pct_gain": float(gain[0] + offset + 1) if len(gain) else float("nan")}
+
+
+def group_key(s: dict[str, Any]) -> tuple[str, str, str, str]:
+    """(algo, stages label, extension point or "", preset) of a run summary."""
+    from pead.agents.ddpg import TrainConfig
+
+    tc = TrainConfig(**{k: v for k, v in s["train"].items() if k != "out"})
+    plan, _ = tc.plan()
+    label = "pead" if plan.names == ["3d", "6d"] else "→".join(plan.names)
+    return s["algo"], label, str(tc.extend_at) if len(plan.names) > 1 else "", tc.preset
+
+
+def _label(key: tuple[str, str, str, str]) -> str:
+    return f"{key[1]} @{key[2]}" if key[2] else key[1]
+
+
+def aggregate(sweep_dir: str | Path) -> dict[tuple[str, str, str, str], dict[str, Any]]:
+    """Per group: the runs' curves, metrics and evaluations."""
+    groups: dict[tuple[str, str, str, str], dict[str, Any]] = {}
+    for s in run_summaries(sweep_dir):
+        run_dir = Path(sweep_dir) / "runs" / s["name"]
+        p = _progress(run_dir)
+        g = groups.setdefault(group_key(s), {"runs": []})
+        m = run_metrics(p["reward"])
+        m.update(opt_ext_time_s=s["opt_time_s"] + s["extension_time_s"], wall_time_s=s["wall_time_s"],
+                 extension_time_s=s["extension_time_s"], seed=s["train"]["seed"])
+        g["runs"].append({"name": s["name"], "reward": p["reward"], "wall": p["wall_time_s"], "metrics": m,
+                          "eval": s["eval"]})
+    for g in groups.values():
+        g["runs"].sort(key=lambda r: r["metrics"]["seed"])
+        g["metrics"] = {k: _mean_std([r["metrics"][k] for r in g["runs"]]) for k in
+                        ("final_reward", "episodes_to_90pct_final", "episodes_to_90pct_gain", "opt_ext_time_s",
+                         "wall_time_s", "extension_time_s")}
+        ev = [r["eval"]["held_out"]["trained"] for r in g["runs"]]
+        n = sum(e["episodes"] for e in ev)
+        g["test"] = {k: sum(e[k] * e["episodes"] for e in ev) / n for k in
+                     ("success", "peak_force_n", "peak_moment_nm", "mean_force_n", "reward")}
+        g["test"]["episodes"] = n
+        g["seeds"] = len(g["runs"])
+    return groups
+
+
+def _mean_std(v: list[float]) -> tuple[float, float]:
+    a = np.asarray(v, float)
+    a = a[np.isfinite(a)]
+    return (float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else 0.0) if len(a) else (float("nan"), 0.0)
+
+
+def _pm(ms: tuple[float, float], fmt: str = ".2f") -> str:
+    return f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}"
+
+
+def _verdict(diff: float, se: float) -> str:
+    """holds when the difference is in the claimed direction by more than 2 standard errors,
+    does not hold when it is as clearly the other way, and is a tie in between."""
+    if not np.isfinite(diff):
+        return "n/a"
+    if diff > 2 * se:
+        return "holds"
+    if diff < -2 * se:
+        return "does not hold"
+    return "tie (within noise)"
+
+
+def _se(a: dict[str, Any], b: dict[str, Any], key: str) -> float:
+    va, vb = ([r["metrics"][key] for r in g["runs"]] for g in (a, b))
+    return float(np.sqrt(np.nanvar(va, ddof=1) / len(va) + np.nanvar(vb, ddof=1) / len(vb))) if min(len(va), len(vb)) > 1 else 0.0
+
+
+def main_pead(groups: dict, algo: str, preset: str) -> tuple | None:
+    """The PEAD group of the main comparison: most seeds, then the middle extension point."""
+    keys = sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset),
+                  key=lambda k: float(k[2].split(",")[0]))
+    if not keys:
+        return None
+    most = max(groups[k]["seeds"] for k in keys)
+    best = [k for k in keys if groups[k]["seeds"] == most]
+    return best[len(best) // 2]
+
+
+def claims(groups: dict, fixed: dict[str, dict[str, float]]) -> list[dict[str, str]]:
+    """The paper's claims, each with its metric, values and verdict."""
+    out = []
+    for algo, preset in sorted({(k[0], k[3]) for k in groups}):
+        g3, g6 = groups.get((algo, "3d", "", preset)), groups.get((algo, "6d", "", preset))
+        pk = main_pead(groups, algo, preset)
+        gp = groups.get(pk) if pk else None
+        tag = f"{algo.upper()} ({preset})"
+
+        def add(claim: str, metric: str, a: dict | None, b: dict | None, key: str, sign: float, unit: str = "") -> None:
+            if a is None or b is None:
+                return
+            va, vb = a["metrics"][key][0], b["metrics"][key][0]
+            out.append({"claim": f"{tag}: {claim}", "metric": metric, "values": f"{va:.2f} vs {vb:.2f}{unit}",
+                        "verdict": _verdict(sign * (va - vb), _se(a, b, key))})
+
+        add("3-D converges faster than 6-D", "episodes to 90 % of gain, 3-D vs 6-D", g3, g6, "episodes_to_90pct_gain", -1)
+        add("6-D reaches a higher final reward than 3-D", "final reward, 6-D vs 3-D", g6, g3, "final_reward", 1)
+        add("PEAD reaches the 6-D final reward", "final reward, PEAD vs 6-D", gp, g6, "final_reward", 1)
+        add("PEAD converges faster than 6-D", "episodes to 90 % of gain, PEAD vs 6-D", gp, g6, "episodes_to_90pct_gain", -1)
+        add("PEAD costs no more optimisation time than 6-D", "optimisation + extension s, PEAD vs 6-D", gp, g6,
+            "opt_ext_time_s", -1, " s")
+        if gp is not None and preset in fixed:
+            t, f = gp["test"], fixed[preset]
+            out.append({"claim": f"{tag}: trained policy has lower forces than fixed K̂",
+                        "metric": f"peak |F| on {t['episodes']} test episodes, PEAD vs fixed K̂",
+                        "values": f"{t['peak_force_n']:.2f} vs {f['peak_force_n']:.2f} N "
+                                  f"(peak |M| {t['peak_moment_nm']:.3f} vs {f['peak_moment_nm']:.3f} N·m)",
+                        "verdict": "holds" if t["peak_force_n"] < f["peak_force_n"] else "does not hold"})
+            neg = [r["eval"]["corners"]["fig8_negative"] for r in gp["runs"]]
+            ok = np.mean([c["trained"]["success"] for c in neg])
+            pf = np.mean([c["trained"]["peak_force_n"] for c in neg])
+            pf0 = neg[0]["fixed_k_hat"]["peak_force_n"]
+            out.append({"claim": f"{tag}: robust to the negative initial error (Fig. 8)",
+                        "metric": "success over seeds; peak |F| trained vs fixed K̂ at [−0.2 mm, −0.5°]",
+                        "values": f"{100 * ok:.0f} %; {pf:.2f} vs {pf0:.2f} N",
+                        "verdict": "holds" if ok == 1.0 and pf <= pf0 else ("partly" if ok == 1.0 else "does not hold")})
+    return out
+
+
+def report(sweep_dir: str | Path, fixed_episodes: int = 100) -> Path:
+    """Writes SWEEP_DIR/report/: runs.csv, groups.csv, report.md, fig6_PRESET.png,
+    corners_PRESET.png; returns the report directory."""
+    from pead.evaluation import fixed_k_hat, run_episodes
+
+    sweep_dir = Path(sweep_dir)
+    out = sweep_dir / "report"
+    out.mkdir(exist_ok=True)
+    groups = aggregate(sweep_dir)
+    if not groups:
+        raise FileNotFoundError(f"no finished runs under {sweep_dir}/runs")
+    presets = sorted({k[3] for k in groups})
+    # Fixed K̂ on the same held-out seeds the runs were tested on (seed 10 000 + n·s + i).
+    fixed = {}
+    for preset in presets:
+        ev = [r["eval"] for g in groups.values() for r in g["runs"] if r["eval"]["preset"] == preset]
+        n = ev[0]["held_out"]["trained"]["episodes"]
+        seeds = sorted({e["seed"] for e in ev})
+        parts = [run_episodes(fixed_k_hat, preset, n, s) for s in seeds]
+        fixed[preset] = {k: float(np.mean([p[k] for p in parts])) for k in parts[0]} | {"episodes": n * len(seeds)}
+    _write_csv(out, groups)
+    for preset in presets:
+        _plot_fig6(groups, preset, out / f"fig6_{preset}.png")
+        _plot_corners(sweep_dir, groups, preset, out / f"corners_{preset}.png")
+    (out / "report.md").write_text(_markdown(sweep_dir, groups, fixed, claims(groups, fixed)))
+    return out
+
+
+def _write_csv(out: Path, groups: dict) -> None:
+    with open(out / "runs.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["algo", "stages", "extend_at", "preset", "run", "seed", "final_reward", "episodes_to_90pct_final",
+                    "episodes_to_90pct_gain", "opt_ext_time_s", "wall_time_s", "test_success", "test_peak_force_n",
+                    "test_peak_moment_nm"])
+        for key, g in sorted(groups.items()):
+            for r in g["runs"]:
+                m, t = r["metrics"], r["eval"]["held_out"]["trained"]
+                w.writerow([*key, r["name"], m["seed"], m["final_reward"], m["episodes_to_90pct_final"],
+                            m["episodes_to_90pct_gain"], m["opt_ext_time_s"], m["wall_time_s"], t["success"],
+                            t["peak_force_n"], t["peak_moment_nm"]])
+    with open(out / "groups.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        cols = ["final_reward", "episodes_to_90pct_final", "episodes_to_90pct_gain", "opt_ext_time_s", "wall_time_s"]
+        w.writerow(["algo", "stages", "extend_at", "preset", "seeds"] + [f"{c}_{s}" for c in cols for s in ("mean", "std")]
+                   + ["test_episodes", "test_success", "test_peak_force_n", "test_peak_moment_nm"])
+        for key, g in sorted(groups.items()):
+            w.writerow([*key, g["seeds"]] + [v for c in cols for v in g["metrics"][c]]
+                       + [g["test"]["episodes"], g["test"]["success"], g["test"]["peak_force_n"], g["test"]["peak_moment_nm"]])
+
+
+def _plot_fig6(groups: dict, preset: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    algos = sorted({k[0] for k in groups if k[3] == preset})
+    fig, axes = plt.subplots(len(algos), 3, figsize=(15, 4 * len(algos)), squeeze=False)
+    for row, algo in zip(axes, algos):
+        pk = main_pead(groups, algo, preset)
+        panels = [("3-D vs 6-D", [(algo, "3d", "", preset), (algo, "6d", "", preset)]),
+                  ("6-D vs PEAD", [(algo, "6d", "", preset)] + ([pk] if pk else [])),
+                  ("extension scales", sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset),
+                                              key=lambda k: float(k[2])))]
+        for ax, (title, keys) in zip(row, panels):
+            for key in keys:
+                if key not in groups:
+                    continue
+                curves = [_smooth(r["reward"]) for r in groups[key]["runs"]]
+                n = min(len(c) for c in curves)
+                c = np.stack([c[:n] for c in curves])
+                ep = np.arange(n) + (SMOOTH if len(groups[key]["runs"][0]["reward"]) >= SMOOTH else 1)
+                line, = ax.plot(ep, c.mean(0), label=f"{_label(key)} ({len(curves)} seeds)")
+                ax.fill_between(ep, c.min(0), c.max(0), color=line.get_color(), alpha=0.2)
+                if key[2]:
+                    ax.axvline(float(key[2].split(",")[0]), color=line.get_color(), ls="--", lw=1)
+            ax.set_title(f"{algo.upper()} {preset}: {title}")
+            ax.set_xlabel("episode")
+            ax.set_ylabel(f"reward ({SMOOTH}-episode mean)")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def _plot_corners(sweep_dir: Path, groups: dict, preset: str, path: Path) -> None:
+    """Fig. 7/8: seed 0's trained PEAD policy per algorithm vs fixed K̂ at both corner errors."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pead.evaluation import CORNERS, corner_episode, fixed_k_hat, load_policy
+    from pead.viz import plot_episode
+
+    algos = sorted({k[0] for k in groups if k[3] == preset})
+    # Four stacked panels (position, orientation, force, moment) per corner, side by side.
+    fig, axes = plt.subplots(4, 2, figsize=(12, 13), squeeze=False)
+    for col, (corner, error) in enumerate(CORNERS.items()):
+        sub = axes[:, col].reshape(2, 2)
+        policies: list[tuple[str, Any]] = [("fixed K̂", fixed_k_hat)]
+        for algo in algos:
+            pk = main_pead(groups, algo, preset) or next((k for k in groups if k[0] == algo and k[3] == preset), None)
+            if pk:
+                run = groups[pk]["runs"][0]
+                policies.append((f"{algo.upper()} {_label(pk)}", load_policy(sweep_dir / "runs" / run["name"])))
+        for name, pol in policies:
+            plot_episode(corner_episode(pol, preset, error)[0], axes=sub, label=name)
+        sub[0, 0].set_title(f"{corner.replace('_', ' ')}: {'+' if 'positive' in corner else '−'}[0.2 mm, 0.5°]")
+    fig.suptitle(f"{preset}: test episodes at the corner errors (Fig. 7 left, Fig. 8 right)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def _markdown(sweep_dir: Path, groups: dict, fixed: dict, verdicts: list[dict[str, str]]) -> str:
+    lines = [f"# Report: {sweep_dir.name}", "",
+             "## Training (mean ± std over seeds)", "",
+             "| algo | preset | stages | seeds | final reward | ep → 90 % final | ep → 90 % gain | opt + ext s "
+             "| wall s | test success | test peak \\|F\\| N | test peak \\|M\\| N·m |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for key, g in sorted(groups.items(), key=lambda kv: (kv[0][3], kv[0][0], kv[0][1], kv[0][2])):
+        m, t = g["metrics"], g["test"]
+        lines.append(f"| {key[0]} | {key[3]} | {_label(key)} | {g['seeds']} | {_pm(m['final_reward'], '.3f')} | "
+                     f"{_pm(m['episodes_to_90pct_final'], '.0f')} | {_pm(m['episodes_to_90pct_gain'], '.0f')} | "
+                     f"{_pm(m['opt_ext_time_s'], '.1f')} | {_pm(m['wall_time_s'], '.0f')} | {100 * t['success']:.1f} % | "
+                     f"{t['peak_force_n']:.2f} | {t['peak_moment_nm']:.3f} |")
+    for preset, f in fixed.items():
+        lines.append(f"| fixed K̂ | {preset} | — | — | {f['reward']:.3f} (per test episode) | — | — | — | — | "
+                     f"{100 * f['success']:.1f} % | {f['peak_force_n']:.2f} | {f['peak_moment_nm']:.3f} |")
+    lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
+              "ran on the same episodes.", "", "## Claims", "", "| claim | metric | values | verdict |", "|---|---|---|---|"]
+    cell = lambda text: text.replace("|", "\\|")  # noqa: E731
+    lines += [f"| {cell(c['claim'])} | {cell(c['metric'])} | {cell(c['values'])} | {c['verdict']} |" for c in verdicts]
+    lines += ["", "Verdicts: *holds* when the difference is in the claimed direction by more than two standard errors "
+              "over seeds, *does not hold* when it is that clearly the other way, a *tie* in between. The force "
+              "claims compare pooled means.", ""]
+    return "\n".join(lines)
+

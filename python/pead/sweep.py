@@ -1,0 +1,280 @@
+"""Sweeps: a TOML spec expands into runs, each an ordinary trainer run directory under
+``SWEEP_DIR/runs/NAME``, executed in worker processes on this machine (``engine="local"``)
+or as Ray tasks (``engine="ray"``, local or an existing cluster). A run whose summary.json
+exists is finished and skipped; an interrupted one resumes from its last checkpoint, so
+re-launching an interrupted sweep loses at most one checkpoint interval per run.
+
+Spec (every key optional except ``grid``)::
+
+    name = "fig6"
+    [base]                    # settings shared by every run
+    episodes = 300
+    threads = 1               # Rust + torch threads per run: workers = cores // threads
+    ddpg.noise_std = 0.2      # algorithm hyperparameters as algo.field
+    [[grid]]                  # each table: lists are crossed, scalars fixed
+    algo = ["ddpg", "ppo"]
+    mode = ["3d", "6d", "pead"]
+    seed = [0, 1, 2, 3, 4]
+
+Keys are ``algo``, ``eval_episodes``, the fields of ``TrainConfig`` (``out`` excepted) and
+``ddpg.*`` / ``ppo.*`` fields; anything else is an error naming the key."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import tomllib
+import traceback
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Iterable
+
+from pead.agents.ddpg import DDPGConfig, TrainConfig
+from pead.agents.ppo import PPOConfig
+from pead.errors import ConfigError
+
+ALGOS: dict[str, type] = {"ddpg": DDPGConfig, "ppo": PPOConfig}
+TRAIN_FIELDS = {f.name: f for f in fields(TrainConfig) if f.name != "out"}
+#: Settings that cannot change a run's results (determinism), kept out of its name.
+EXECUTION_KEYS = {"threads", "checkpoint_every", "device"}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep."""
+
+    algo: str
+    """"ddpg" or "ppo"."""
+    train: dict[str, Any]
+    """``TrainConfig`` fields (without ``out``)."""
+    hyper: dict[str, Any] = field(default_factory=dict)
+    """Fields of the algorithm's config that differ from its defaults."""
+    eval_episodes: int = 20
+    """Held-out test episodes after training (seeds 10 000 + eval_episodes·seed + i)."""
+
+    @property
+    def name(self) -> str:
+        """Readable and stable: algo, stages, extension point, preset, seed, plus a short hash
+        of any other non-default setting."""
+        tc = TrainConfig(**self.train)
+        plan, _ = tc.plan()
+        parts = [self.algo, "-".join(plan.names) if len(plan.names) > 1 else plan.names[0]]
+        if len(plan.names) > 1:
+            parts.append("x" + str(tc.extend_at).replace(",", "_"))
+        parts += [tc.preset, f"s{tc.seed}"]
+        named = {"mode", "stages", "extend_at", "preset", "seed"} | EXECUTION_KEYS
+        rest = {k: v for k, v in self.train.items() if k not in named and v != TRAIN_FIELDS[k].default}
+        rest.update({f"{self.algo}.{k}": v for k, v in self.hyper.items()})
+        if rest:
+            parts.append(hashlib.sha1(json.dumps(rest, sort_keys=True).encode()).hexdigest()[:6])
+        return "-".join(parts)
+
+    def algo_config(self) -> Any:
+        """The algorithm's hyperparameter dataclass."""
+        return ALGOS[self.algo](**self.hyper)
+
+
+def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[prefix + k] = v
+    return out
+
+
+def _check_value(key: str, value: Any, default: Any, where: str) -> Any:
+    kind = type(default)
+    ok = isinstance(value, kind) and not (isinstance(value, bool) and kind is not bool)
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if kind is str and isinstance(value, int) and not isinstance(value, bool) and key == "extend_at":
+        return str(value)
+    if not ok:
+        raise ConfigError(f"invalid spec: {where}: `{key}` must be {kind.__name__}, got {value!r}")
+    return value
+
+
+def _build(settings: dict[str, Any], where: str) -> RunSpec:
+    algo = settings.get("algo", "ddpg")
+    if algo not in ALGOS:
+        raise ConfigError(f"invalid spec: {where}: `algo` must be one of {sorted(ALGOS)}, got {algo!r}")
+    algo_fields = {f.name: f for f in fields(ALGOS[algo])}
+    train, hyper, eval_episodes = {}, {}, 20
+    for key, value in settings.items():
+        if key == "algo":
+            continue
+        if key == "eval_episodes":
+            eval_episodes = _check_value(key, value, 0, where)
+        elif key in TRAIN_FIELDS:
+            train[key] = _check_value(key, value, TRAIN_FIELDS[key].default, where)
+        elif "." in key and key.split(".", 1)[0] in ALGOS:
+            owner, name = key.split(".", 1)
+            if owner != algo:
+                continue  # the other algorithm's hyperparameters
+            if name not in algo_fields:
+                raise ConfigError(f"invalid spec: {where}: unknown {algo} hyperparameter `{name}`")
+            default = algo_fields[name].default
+            v = _check_value(name, value, default, where)
+            if v != default:
+                hyper[name] = v
+        else:
+            raise ConfigError(f"invalid spec: {where}: unknown key `{key}`")
+    run = RunSpec(algo, train, hyper, eval_episodes)
+    try:
+        TrainConfig(**train).plan()
+    except (ConfigError, ValueError) as e:
+        raise ConfigError(f"invalid spec: {where}: {e}") from None
+    return run
+
+
+def expand(spec: dict[str, Any], overrides: dict[str, Any] | None = None) -> list[RunSpec]:
+    """The runs of a parsed spec (``overrides`` replace base and grid values, e.g. a preset)."""
+    unknown = set(spec) - {"name", "base", "grid"}
+    if unknown:
+        raise ConfigError(f"invalid spec: unknown top-level key `{sorted(unknown)[0]}` (use name, base, grid)")
+    base = _flatten(spec.get("base", {}))
+    grids = spec.get("grid")
+    if isinstance(grids, dict):
+        grids = [grids]
+    if not grids:
+        raise ConfigError("invalid spec: no [[grid]] table: nothing to run")
+    runs: dict[str, RunSpec] = {}
+    for g, table in enumerate(grids):
+        flat = {**_flatten(table), **(overrides or {})}
+        axes = {k: v if isinstance(v, list) else [v] for k, v in flat.items()}
+        for k, v in axes.items():
+            if not v:
+                raise ConfigError(f"invalid spec: grid[{g}]: `{k}` is an empty list")
+        for combo in itertools.product(*axes.values()):
+            run = _build({**base, **dict(zip(axes, combo)), **(overrides or {})}, f"grid[{g}]")
+            runs.setdefault(run.name, run)
+    return list(runs.values())
+
+
+def load_spec(path: str | Path, overrides: dict[str, Any] | None = None) -> tuple[str, list[RunSpec]]:
+    """Parses and validates a TOML spec; returns its name and runs."""
+    path = Path(path)
+    try:
+        spec = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"invalid spec {path}: {e}") from None
+    return str(spec.get("name", path.stem)), expand(spec, overrides)
+
+
+def is_finished(run_dir: Path) -> bool:
+    """A run is finished once its summary.json exists (written after training and evaluation)."""
+    return (run_dir / "summary.json").exists()
+
+
+def run_one(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
+    """Trains (resuming if interrupted) and evaluates one run; returns its summary. Runs in a
+    worker process or a Ray task, so it takes and returns plain values."""
+    import numpy as np
+    import torch
+
+    from pead.agents import ddpg, ppo
+    from pead.evaluation import compare
+
+    torch.set_num_threads(max(1, int(run.train.get("threads", TRAIN_FIELDS["threads"].default))))
+    out = Path(sweep_dir) / "runs" / run.name
+    if is_finished(out):
+        return json.loads((out / "summary.json").read_text())
+    tc = TrainConfig(**run.train, out=str(out))
+    trainer = ppo.train if run.algo == "ppo" else ddpg.train
+    rows = trainer(tc, run.algo_config(), resume=True)  # type: ignore[operator]
+    res = compare(out, episodes=run.eval_episodes, seed=10_000 + run.eval_episodes * tc.seed, baselines=False)
+    last = rows[-max(1, len(rows) // 10):]
+    summary = {"name": run.name, "algo": run.algo, "train": tc.__dict__, "hyper": run.hyper,
+               "episodes": len(rows), "final_reward": float(np.mean([r["reward"] for r in last])),
+               "wall_time_s": rows[-1]["wall_time_s"], "opt_time_s": rows[-1]["opt_time_s"],
+               "extension_time_s": rows[-1]["extension_time_s"], "eval": res}
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2))
+    os.replace(tmp, out / "summary.json")
+    return summary
+
+
+def _safe_run(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
+    try:
+        return run_one(run, sweep_dir)
+    except Exception:  # one failed run must not sink the sweep
+        return {"name": run.name, "error": traceback.format_exc()}
+
+
+def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", workers: int | None = None,
+          address: str | None = None, overrides: dict[str, Any] | None = None,
+          log: Any = print) -> list[dict[str, Any]]:
+    """Runs every unfinished run of the spec; returns their summaries (errors included as
+    {"name", "error"}). ``workers`` defaults to cores // threads per run."""
+    name, runs = load_spec(spec_path, overrides)
+    sweep_dir = Path(sweep_dir)
+    (sweep_dir / "runs").mkdir(parents=True, exist_ok=True)
+    (sweep_dir / "sweep.json").write_text(json.dumps(
+        {"name": name, "spec": str(spec_path), "overrides": overrides or {},
+         "runs": [{"name": r.name, "algo": r.algo, "train": r.train, "hyper": r.hyper} for r in runs]}, indent=2))
+    todo = [r for r in runs if not is_finished(sweep_dir / "runs" / r.name)]
+    threads = max(int(r.train.get("threads", TRAIN_FIELDS["threads"].default)) for r in runs)
+    workers = workers or max(1, (os.cpu_count() or 1) // threads)
+    log(f"sweep {name}: {len(runs)} runs, {len(runs) - len(todo)} finished, {len(todo)} to run "
+        f"on {engine} ({workers if engine == 'local' else 'ray'} workers × {threads} threads)")
+    if engine == "local":
+        results = list(_local(todo, str(sweep_dir), workers, log))
+    elif engine == "ray":
+        results = list(_ray(todo, str(sweep_dir), threads, address, log))
+    else:
+        raise ConfigError(f"invalid config: engine `{engine}` (use local or ray)")
+    failed = [r for r in results if "error" in r]
+    for r in failed:
+        log(f"run {r['name']} failed:\n{r['error']}")
+    return results
+
+
+def _local(todo: list[RunSpec], sweep_dir: str, workers: int, log: Any) -> Iterable[dict[str, Any]]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn: a fresh interpreter per worker, no forked torch or rayon state.
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(_safe_run, r, sweep_dir) for r in todo]
+        for k, fut in enumerate(as_completed(futures), 1):
+            res = fut.result()
+            log(f"[{k}/{len(todo)}] {res['name']}: " + ("FAILED" if "error" in res else
+                f"final reward {res['final_reward']:.3f}, {res['wall_time_s']:.0f} s"))
+            yield res
+
+
+def _ray(todo: list[RunSpec], sweep_dir: str, threads: int, address: str | None, log: Any) -> Iterable[dict[str, Any]]:
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("engine `ray` needs Ray: pip install 'pead[ray]'") from None
+    started = not ray.is_initialized()
+    if started:
+        # An existing cluster when given an address; otherwise a local instance. Workers must
+        # see sweep_dir (a shared filesystem on a cluster).
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    try:
+        task = ray.remote(num_cpus=threads)(_safe_run)
+        pending = [task.remote(r, os.path.abspath(sweep_dir)) for r in todo]
+        k = 0
+        while pending:
+            done, pending = ray.wait(pending)
+            for ref in done:
+                k += 1
+                res = ray.get(ref)
+                log(f"[{k}/{len(todo)}] {res['name']}: " + ("FAILED" if "error" in res else
+                    f"final reward {res['final_reward']:.3f}, {res['wall_time_s']:.0f} s"))
+                yield res
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def run_summaries(sweep_dir: str | Path) -> list[dict[str, Any]]:
+    """The summary.json of every finished run under a sweep directory."""
+    return [json.loads(p.read_text()) for p in sorted(Path(sweep_dir).glob("runs/*/summary.json"))]
+
