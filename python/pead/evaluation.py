@@ -113,7 +113,7 @@ def load_policy(run_dir: str | Path, untrained: bool = False) -> Policy:
 
 
 def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100, seed: int = 10_000,
-            baselines: bool = True) -> dict[str, Any]:
+            baselines: bool = True, threads: int = 2) -> dict[str, Any]:
     """Trained policy vs fixed K̂ vs the untrained policy on the same held-out seeds (``seed`` +
     i; without ``baselines`` the trained policy only), and trained vs fixed K̂ at the two corner
     errors; writes eval.json, eval.md and the corner plots."""
@@ -128,7 +128,7 @@ def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100,
         policies["untrained"] = load_policy(run_dir, untrained=True)
     held = ["trained", "fixed_k_hat", "untrained"] if baselines else ["trained"]
     res: dict[str, Any] = {"preset": preset, "seed": seed,
-                           "held_out": {k: run_episodes(policies[k], preset, episodes, seed) for k in held},
+                           "held_out": {k: run_episodes(policies[k], preset, episodes, seed, threads) for k in held},
                            "corners": {}}
     for corner, error in CORNERS.items():
         axes: Any = None

@@ -160,13 +160,17 @@ def claims(groups: dict, fixed: dict[str, dict[str, float]]) -> list[dict[str, s
                                   f"(peak |M| {t['peak_moment_nm']:.3f} vs {f['peak_moment_nm']:.3f} N·m)",
                         "verdict": "holds" if t["peak_force_n"] < f["peak_force_n"] else "does not hold"})
             neg = [r["eval"]["corners"]["fig8_negative"] for r in gp["runs"]]
-            ok = np.mean([c["trained"]["success"] for c in neg])
+            ok = float(np.mean([c["trained"]["success"] for c in neg]))
+            fixed_ok = neg[0]["fixed_k_hat"]["success"] == 1.0
             pf = np.mean([c["trained"]["peak_force_n"] for c in neg])
             pf0 = neg[0]["fixed_k_hat"]["peak_force_n"]
-            out.append({"claim": f"{tag}: robust to the negative initial error (Fig. 8)",
-                        "metric": "success over seeds; peak |F| trained vs fixed K̂ at [−0.2 mm, −0.5°]",
-                        "values": f"{100 * ok:.0f} %; {pf:.2f} vs {pf0:.2f} N",
-                        "verdict": "holds" if ok == 1.0 and pf <= pf0 else ("partly" if ok == 1.0 else "does not hold")})
+            # The paper: the trained policy succeeds at the negative corner, fixed K̂ does not.
+            verdict = ("holds" if ok == 1.0 and not fixed_ok else
+                       "partly: both succeed" if ok == 1.0 else "does not hold")
+            out.append({"claim": f"{tag}: robust to the negative initial error where fixed K̂ fails (Fig. 8)",
+                        "metric": "success at [−0.2 mm ×3, −0.5° ×3], trained (over seeds) vs fixed K̂; peak |F|",
+                        "values": f"{100 * ok:.0f} % vs {100 * float(fixed_ok):.0f} %; {pf:.2f} vs {pf0:.2f} N",
+                        "verdict": verdict})
     return out
 
 
@@ -230,6 +234,11 @@ def _plot_fig6(groups: dict, preset: str, path: Path) -> None:
     fig, axes = plt.subplots(len(algos), 3, figsize=(15, 4 * len(algos)), squeeze=False)
     for row, algo in zip(axes, algos):
         pk = main_pead(groups, algo, preset)
+        # One colour per curve across the three panels.
+        peads = sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset),
+                       key=lambda k: float(k[2]))
+        colors = {(algo, "3d", "", preset): "C0", (algo, "6d", "", preset): "C1"}
+        colors.update({k: f"C{2 + i}" for i, k in enumerate(peads)})
         panels = [("3-D vs 6-D", [(algo, "3d", "", preset), (algo, "6d", "", preset)]),
                   ("6-D vs PEAD", [(algo, "6d", "", preset)] + ([pk] if pk else [])),
                   ("extension scales", sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset),
@@ -242,7 +251,7 @@ def _plot_fig6(groups: dict, preset: str, path: Path) -> None:
                 n = min(len(c) for c in curves)
                 c = np.stack([c[:n] for c in curves])
                 ep = np.arange(n) + (SMOOTH if len(groups[key]["runs"][0]["reward"]) >= SMOOTH else 1)
-                line, = ax.plot(ep, c.mean(0), label=f"{_label(key)} ({len(curves)} seeds)")
+                line, = ax.plot(ep, c.mean(0), color=colors.get(key), label=f"{_label(key)} ({len(curves)} seeds)")
                 ax.fill_between(ep, c.min(0), c.max(0), color=line.get_color(), alpha=0.2)
                 if key[2]:
                     ax.axvline(float(key[2].split(",")[0]), color=line.get_color(), ls="--", lw=1)
@@ -252,7 +261,7 @@ def _plot_fig6(groups: dict, preset: str, path: Path) -> None:
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=65)
     plt.close(fig)
 
 
@@ -282,7 +291,7 @@ def _plot_corners(sweep_dir: Path, groups: dict, preset: str, path: Path) -> Non
         sub[0, 0].set_title(f"{corner.replace('_', ' ')}: {'+' if 'positive' in corner else '−'}[0.2 mm, 0.5°]")
     fig.suptitle(f"{preset}: test episodes at the corner errors (Fig. 7 left, Fig. 8 right)")
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=65)
     plt.close(fig)
 
 
@@ -290,16 +299,17 @@ def _markdown(sweep_dir: Path, groups: dict, fixed: dict, verdicts: list[dict[st
     lines = [f"# Report: {sweep_dir.name}", "",
              "## Training (mean ± std over seeds)", "",
              "| algo | preset | stages | seeds | final reward | ep → 90 % final | ep → 90 % gain | opt + ext s "
-             "| wall s | test success | test peak \\|F\\| N | test peak \\|M\\| N·m |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| wall s | test reward | test success | test peak \\|F\\| N | test peak \\|M\\| N·m |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, g in sorted(groups.items(), key=lambda kv: (kv[0][3], kv[0][0], kv[0][1], kv[0][2])):
         m, t = g["metrics"], g["test"]
         lines.append(f"| {key[0]} | {key[3]} | {_label(key)} | {g['seeds']} | {_pm(m['final_reward'], '.3f')} | "
                      f"{_pm(m['episodes_to_90pct_final'], '.0f')} | {_pm(m['episodes_to_90pct_gain'], '.0f')} | "
-                     f"{_pm(m['opt_ext_time_s'], '.1f')} | {_pm(m['wall_time_s'], '.0f')} | {100 * t['success']:.1f} % | "
+                     f"{_pm(m['opt_ext_time_s'], '.1f')} | {_pm(m['wall_time_s'], '.0f')} | {t['reward']:.3f} | "
+                     f"{100 * t['success']:.1f} % | "
                      f"{t['peak_force_n']:.2f} | {t['peak_moment_nm']:.3f} |")
     for preset, f in fixed.items():
-        lines.append(f"| fixed K̂ | {preset} | — | — | {f['reward']:.3f} (per test episode) | — | — | — | — | "
+        lines.append(f"| fixed K̂ | {preset} | — | — | — | — | — | — | — | {f['reward']:.3f} | "
                      f"{100 * f['success']:.1f} % | {f['peak_force_n']:.2f} | {f['peak_moment_nm']:.3f} |")
     lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
               "ran on the same episodes.", "", "## Claims", "", "| claim | metric | values | verdict |", "|---|---|---|---|"]

@@ -186,7 +186,8 @@ def run_one(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
     tc = TrainConfig(**run.train, out=str(out))
     trainer = ppo.train if run.algo == "ppo" else ddpg.train
     rows = trainer(tc, run.algo_config(), resume=True)  # type: ignore[operator]
-    res = compare(out, episodes=run.eval_episodes, seed=10_000 + run.eval_episodes * tc.seed, baselines=False)
+    res = compare(out, episodes=run.eval_episodes, seed=10_000 + run.eval_episodes * tc.seed, baselines=False,
+                  threads=tc.threads)
     last = rows[-max(1, len(rows) // 10):]
     summary = {"name": run.name, "algo": run.algo, "train": tc.__dict__, "hyper": run.hyper,
                "episodes": len(rows), "final_reward": float(np.mean([r["reward"] for r in last])),
