@@ -10,6 +10,7 @@ from gymnasium.vector import AutoresetMode
 
 import pead
 from pead import AssemblyEnv, AssemblyVecEnv
+from pead.errors import ActionError, SimulationError
 
 from conftest import random_actions
 
@@ -135,3 +136,30 @@ def test_reset_with_errors_starts_from_the_given_corner_deterministically():
     err[1, 3] = np.nan
     with pytest.raises(pead.ActionError, match="env 1"):
         sim.reset_with_errors(err)
+
+
+def test_snapshot_and_restore_continue_a_batch_bit_identically(rng):
+    env = AssemblyVecEnv(3, threads=2, action_mapping="paper")
+    env.reset(seed=5)
+    for _ in range(60):  # crosses episode ends (about 49 steps each)
+        env.step(random_actions(rng, 3, 3))
+    snap = env.snapshot()
+    assert any(s["episodes"] > 0 for s in snap) and all(s["actions"].shape[1] == 6 for s in snap)
+    later = [random_actions(rng, 3, 3) for _ in range(40)]
+    expected = [env.step(a) for a in later]
+    fresh = AssemblyVecEnv(3, threads=1, action_mapping="paper")
+    fresh.restore(snap)
+    for a, want in zip(later, expected):
+        got = fresh.step(a)
+        for g, w in zip(got[:4], want[:4]):
+            np.testing.assert_array_equal(g, w)
+
+
+def test_restore_names_a_malformed_snapshot():
+    env = AssemblyVecEnv(2)
+    env.reset(seed=0)
+    snap = env.snapshot()
+    with pytest.raises(ActionError, match="expected 2"):
+        env.restore(snap[:1])
+    with pytest.raises(SimulationError, match="replay diverged"):
+        env.restore([{**s, "pending": True} for s in snap])

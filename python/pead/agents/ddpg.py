@@ -9,6 +9,7 @@ import copy
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -17,6 +18,9 @@ import torch.nn.functional as F_nn
 from pead import extend as pead_extend
 from pead.agents.nets import Actor, Critic
 from pead.buffers import Batch, ReplayBuffer
+
+if TYPE_CHECKING:
+    from pead.training import PlateauRule, StagePlan
 
 
 @dataclass
@@ -178,7 +182,7 @@ class TrainConfig:
         """``out``, or the default name of this run."""
         return self.out or f"runs/{algo}-{self.stages.replace(',', '-') or self.mode}-{self.preset}-s{self.seed}"
 
-    def plan(self):
+    def plan(self) -> tuple[StagePlan, PlateauRule]:
         """The stages and the extension rule (``pead.training``)."""
         from pead.training import PlateauRule, StagePlan
 
