@@ -183,3 +183,24 @@ def test_ppo_runs_evaluate_too(tmp_path):
     ppo.train(tiny(tmp_path, episodes=2, mode="3d"), ppo.PPOConfig(rollout_steps=16, epochs=1))
     a = load_policy(tmp_path)(np.zeros((3, 12), np.float32))
     assert a.shape == (3, 6) and np.all(np.abs(a) <= 0.8)
+
+
+def test_env_overrides_reach_training_and_evaluation(tmp_path):
+    from pead.evaluation import compare
+
+    tc = tiny(tmp_path, mode="3d", episodes=2, env="episode.max_steps=3, reward.overload_reward=-5")
+    assert tc.env_config().reward.overload_reward == -5.0
+    train(tc, FAST)
+    res = compare(tmp_path, episodes=2)
+    assert res["env"] == tc.env
+    assert res["held_out"]["trained"]["steps"] == 3.0 and res["held_out"]["fixed_k_hat"]["steps"] == 3.0
+    assert all(c["trained"]["steps"] == 3.0 for c in res["corners"].values())
+
+
+def test_bad_env_overrides_name_the_field():
+    with pytest.raises(ConfigError, match="reward.nope"):
+        TrainConfig(env="reward.nope=1").env_config()
+    with pytest.raises(ConfigError, match="h_z"):
+        TrainConfig(env="reward.h_z=-1").env_config()
+    with pytest.raises(ConfigError, match="key=value"):
+        TrainConfig(env="reward.h_z").env_config()

@@ -11,6 +11,7 @@ from typing import Any, Callable
 import numpy as np
 
 from pead import _native
+from pead.config import PeadConfig
 from pead.envs import AssemblyVecEnv
 
 #: obs (n, 12) → 6-D correction factors (n, 6).
@@ -27,10 +28,10 @@ def fixed_k_hat(obs: np.ndarray) -> np.ndarray:
 
 
 def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, seed: int = 10_000,
-                 threads: int = 2) -> dict[str, float]:
+                 threads: int = 2, config: PeadConfig | None = None) -> dict[str, float]:
     """Means over ``episodes`` episodes (env i seeded ``seed + i``) under ``policy``: reward,
-    success, peak and mean |F| (N) and |M| (N·m), steps."""
-    env = AssemblyVecEnv(num_envs=episodes, preset=preset, threads=threads)
+    success, peak and mean |F| (N) and |M| (N·m), steps. ``config`` replaces the preset."""
+    env = AssemblyVecEnv(num_envs=episodes, preset=preset, config=config, threads=threads)
     obs, _ = env.reset(seed=seed)
     ret, done = np.zeros(episodes), np.zeros(episodes, bool)
     success, peak_f, peak_m, steps = (np.zeros(episodes) for _ in range(4))
@@ -52,9 +53,10 @@ def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, see
             "mean_moment_nm": float((sum_m / steps).mean()), "steps": float(steps.mean())}
 
 
-def corner_episode(policy: Policy, preset: str, error: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+def corner_episode(policy: Policy, preset: str, error: np.ndarray,
+                   config: PeadConfig | None = None) -> tuple[np.ndarray, dict[str, float]]:
     """One episode from a fixed initial error: its (T, 12) observations and its summary."""
-    sim = _native.VecSim(1, 1, preset)
+    sim = _native.VecSim(1, 1, preset, config.to_dict() if config else None)
     obs = [sim.reset_with_errors(np.asarray(error, np.float64)[None])[0]]
     ret = 0.0
     while True:
@@ -79,13 +81,11 @@ def load_policy(run_dir: str | Path, untrained: bool = False) -> Policy:
     from pead.agents.ppo import PPOAgent, PPOConfig
     from pead.checkpoint import load_checkpoint
 
-    from pead.config import PeadConfig
-
     run_dir = Path(run_dir)
     cfg = json.loads((run_dir / "config.json").read_text())
     algo, tc = cfg.get("algo", "ddpg"), TrainConfig(**cfg["train"])
     plan, _ = tc.plan()
-    bound = float(PeadConfig.preset(tc.preset).compliance.action_ub)
+    bound = float(tc.env_config().compliance.action_ub)
     if untrained:
         dim, ext, state = plan.reduction(0).shape[1], plan.extension(0), None
     else:
@@ -121,20 +121,25 @@ def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100,
 
     from pead.viz import plot_episode
 
+    from pead.agents.ddpg import TrainConfig
+
     run_dir = Path(run_dir)
-    preset = preset or json.loads((run_dir / "config.json").read_text())["train"]["preset"]
+    tc = TrainConfig(**json.loads((run_dir / "config.json").read_text())["train"])
+    preset = preset or tc.preset
+    config = TrainConfig(preset=preset, env=tc.env).env_config()  # the run's env overrides too
     policies = {"trained": load_policy(run_dir), "fixed_k_hat": fixed_k_hat}
     if baselines:
         policies["untrained"] = load_policy(run_dir, untrained=True)
     held = ["trained", "fixed_k_hat", "untrained"] if baselines else ["trained"]
-    res: dict[str, Any] = {"preset": preset, "seed": seed,
-                           "held_out": {k: run_episodes(policies[k], preset, episodes, seed, threads) for k in held},
+    res: dict[str, Any] = {"preset": preset, "env": tc.env, "seed": seed,
+                           "held_out": {k: run_episodes(policies[k], preset, episodes, seed, threads, config)
+                                        for k in held},
                            "corners": {}}
     for corner, error in CORNERS.items():
         axes: Any = None
         res["corners"][corner] = {}
         for name in ("trained", "fixed_k_hat"):
-            traj, stats = corner_episode(policies[name], preset, error)
+            traj, stats = corner_episode(policies[name], preset, error, config)
             res["corners"][corner][name] = stats
             axes = plot_episode(traj, axes=axes, label=name)
         sign = "+" if corner.startswith("fig7") else "−"

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -53,13 +54,31 @@ def run_metrics(reward: np.ndarray) -> dict[str, float]:
 
 
 def group_key(s: dict[str, Any]) -> tuple[str, str, str, str]:
-    """(algo, stages label, extension point or "", preset) of a run summary."""
+    """(algo, stages label, extension point or "", task) of a run summary; the task is the
+    preset, plus "+overrides" for a run with env overrides."""
     from pead.agents.ddpg import TrainConfig
 
     tc = TrainConfig(**{k: v for k, v in s["train"].items() if k != "out"})
     plan, _ = tc.plan()
     label = "pead" if plan.names == ["3d", "6d"] else "→".join(plan.names)
-    return s["algo"], label, str(tc.extend_at) if len(plan.names) > 1 else "", tc.preset
+    task = f"{tc.preset}+{tc.env}" if tc.env else tc.preset
+    return s["algo"], label, str(tc.extend_at) if len(plan.names) > 1 else "", task
+
+
+def _task_config(task: str) -> tuple[str, Any]:
+    """(preset, PeadConfig) of a task label."""
+    from pead.agents.ddpg import TrainConfig
+
+    preset, _, env = task.partition("+")
+    return preset, TrainConfig(preset=preset, env=env).env_config()
+
+
+def _when(k: tuple) -> float:
+    """Sort key of an extension point: its first episode; "auto" last."""
+    try:
+        return float(k[2].split(",")[0])
+    except ValueError:
+        return float("inf")
 
 
 def _label(key: tuple[str, str, str, str]) -> str:
@@ -121,8 +140,7 @@ def _se(a: dict[str, Any], b: dict[str, Any], key: str) -> float:
 
 def main_pead(groups: dict, algo: str, preset: str) -> tuple | None:
     """The PEAD group of the main comparison: most seeds, then the middle extension point."""
-    keys = sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset),
-                  key=lambda k: float(k[2].split(",")[0]))
+    keys = sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset), key=_when)
     if not keys:
         return None
     most = max(groups[k]["seeds"] for k in keys)
@@ -185,19 +203,21 @@ def report(sweep_dir: str | Path, fixed_episodes: int = 100) -> Path:
     groups = aggregate(sweep_dir)
     if not groups:
         raise FileNotFoundError(f"no finished runs under {sweep_dir}/runs")
-    presets = sorted({k[3] for k in groups})
+    tasks = sorted({k[3] for k in groups})
     # Fixed K̂ on the same held-out seeds the runs were tested on (seed 10 000 + n·s + i).
     fixed = {}
-    for preset in presets:
-        ev = [r["eval"] for g in groups.values() for r in g["runs"] if r["eval"]["preset"] == preset]
+    for task in tasks:
+        ev = [r["eval"] for k, g in groups.items() if k[3] == task for r in g["runs"]]
         n = ev[0]["held_out"]["trained"]["episodes"]
         seeds = sorted({e["seed"] for e in ev})
-        parts = [run_episodes(fixed_k_hat, preset, n, s) for s in seeds]
-        fixed[preset] = {k: float(np.mean([p[k] for p in parts])) for k in parts[0]} | {"episodes": n * len(seeds)}
+        preset, config = _task_config(task)
+        parts = [run_episodes(fixed_k_hat, preset, n, s, config=config) for s in seeds]
+        fixed[task] = {k: float(np.mean([p[k] for p in parts])) for k in parts[0]} | {"episodes": n * len(seeds)}
     _write_csv(out, groups)
-    for preset in presets:
-        _plot_fig6(groups, preset, out / f"fig6_{preset}.png")
-        _plot_corners(sweep_dir, groups, preset, out / f"corners_{preset}.png")
+    for task in tasks:
+        slug = re.sub(r"[^A-Za-z0-9.+-]+", "_", task)
+        _plot_fig6(groups, task, out / f"fig6_{slug}.png")
+        _plot_corners(sweep_dir, groups, task, out / f"corners_{slug}.png")
     (out / "report.md").write_text(_markdown(sweep_dir, groups, fixed, claims(groups, fixed)))
     return out
 
@@ -235,14 +255,12 @@ def _plot_fig6(groups: dict, preset: str, path: Path) -> None:
     for row, algo in zip(axes, algos):
         pk = main_pead(groups, algo, preset)
         # One colour per curve across the three panels.
-        peads = sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset),
-                       key=lambda k: float(k[2]))
+        peads = sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset), key=_when)
         colors = {(algo, "3d", "", preset): "C0", (algo, "6d", "", preset): "C1"}
         colors.update({k: f"C{2 + i}" for i, k in enumerate(peads)})
         panels = [("3-D vs 6-D", [(algo, "3d", "", preset), (algo, "6d", "", preset)]),
                   ("6-D vs PEAD", [(algo, "6d", "", preset)] + ([pk] if pk else [])),
-                  ("extension scales", sorted((k for k in groups if k[0] == algo and k[1] == "pead" and k[3] == preset),
-                                              key=lambda k: float(k[2])))]
+                  ("extension scales", peads)]
         for ax, (title, keys) in zip(row, panels):
             for key in keys:
                 if key not in groups:
@@ -253,8 +271,8 @@ def _plot_fig6(groups: dict, preset: str, path: Path) -> None:
                 ep = np.arange(n) + (SMOOTH if len(groups[key]["runs"][0]["reward"]) >= SMOOTH else 1)
                 line, = ax.plot(ep, c.mean(0), color=colors.get(key), label=f"{_label(key)} ({len(curves)} seeds)")
                 ax.fill_between(ep, c.min(0), c.max(0), color=line.get_color(), alpha=0.2)
-                if key[2]:
-                    ax.axvline(float(key[2].split(",")[0]), color=line.get_color(), ls="--", lw=1)
+                if key[2] and np.isfinite(_when(key)):
+                    ax.axvline(_when(key), color=line.get_color(), ls="--", lw=1)
             ax.set_title(f"{algo.upper()} {preset}: {title}")
             ax.set_xlabel("episode")
             ax.set_ylabel(f"reward ({SMOOTH}-episode mean)")
@@ -286,8 +304,9 @@ def _plot_corners(sweep_dir: Path, groups: dict, preset: str, path: Path) -> Non
             if pk:
                 run = groups[pk]["runs"][0]
                 policies.append((f"{algo.upper()} {_label(pk)}", load_policy(sweep_dir / "runs" / run["name"])))
+        base, config = _task_config(preset)
         for name, pol in policies:
-            plot_episode(corner_episode(pol, preset, error)[0], axes=sub, label=name)
+            plot_episode(corner_episode(pol, base, error, config)[0], axes=sub, label=name)
         sub[0, 0].set_title(f"{corner.replace('_', ' ')}: {'+' if 'positive' in corner else '−'}[0.2 mm, 0.5°]")
     fig.suptitle(f"{preset}: test episodes at the corner errors (Fig. 7 left, Fig. 8 right)")
     fig.tight_layout()

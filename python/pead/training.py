@@ -247,6 +247,8 @@ def _config_diff(saved: dict[str, Any], new: dict[str, Any]) -> list[str]:
                 diff.append(f"{section} {a!r} → {b!r}")
             continue
         for k in sorted(set(a) | set(b)):
+            if k not in a:  # a setting newer than the saved run: it ran with the default
+                continue
             if k not in ignore and a.get(k) != b.get(k):
                 diff.append(f"{section}.{k} {a.get(k)!r} → {b.get(k)!r}")
     return diff

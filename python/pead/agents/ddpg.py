@@ -20,6 +20,7 @@ from pead.agents.nets import Actor, Critic
 from pead.buffers import Batch, ReplayBuffer
 
 if TYPE_CHECKING:
+    from pead.config import PeadConfig
     from pead.training import PlateauRule, StagePlan
 
 
@@ -171,6 +172,8 @@ class TrainConfig:
     """Seed of torch, numpy and the environments."""
     preset: str = "paper"
     """Task preset: "paper" or "hard"."""
+    env: str = ""
+    """Env config overrides, comma-separated key=value, e.g. "reward.overload_reward=-5"."""
     out: str = ""
     """Run directory (default runs/ALGO-MODE-PRESET-sSEED)."""
     device: str = "cpu"
@@ -181,6 +184,28 @@ class TrainConfig:
     def run_dir(self, algo: str) -> str:
         """``out``, or the default name of this run."""
         return self.out or f"runs/{algo}-{self.stages.replace(',', '-') or self.mode}-{self.preset}-s{self.seed}"
+
+    def env_config(self) -> PeadConfig:
+        """The preset with ``env`` applied (bad keys or values are a ``ConfigError``)."""
+        import tomllib
+
+        from pead.config import PeadConfig
+        from pead.errors import ConfigError
+
+        overrides = {}
+        for pair in filter(None, (p.strip() for p in self.env.split(","))):
+            key, sep, value = pair.partition("=")
+            if not sep:
+                raise ConfigError(f"invalid config: env override `{pair}` must be key=value")
+            try:
+                overrides[key.strip()] = tomllib.loads(f"v = {value.strip()}")["v"]
+            except tomllib.TOMLDecodeError:
+                raise ConfigError(f"invalid config: env override `{pair}`: not a number or boolean") from None
+        cfg = PeadConfig.from_dict(overrides, PeadConfig.preset(self.preset))
+        from pead import _native
+
+        _native.VecSim(1, 1, "paper", cfg.to_dict()).close()  # validates in Rust, naming the field
+        return cfg
 
     def plan(self) -> tuple[StagePlan, PlateauRule]:
         """The stages and the extension rule (``pead.training``)."""
@@ -207,7 +232,7 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None, resume: bool = False) 
                        tc.checkpoint_every, resume)
     st = run.state
     k = int(st["stage"]) if st else 0
-    env = AssemblyVecEnv(num_envs=tc.num_envs, preset=tc.preset, threads=tc.threads)
+    env = AssemblyVecEnv(num_envs=tc.num_envs, config=tc.env_config(), threads=tc.threads)
     bound = float(env.config.compliance.action_ub)
     agent = DDPGAgent(12, plan.reduction(k).shape[1], bound, cfg, tc.seed, device=device)
     if st:

@@ -186,7 +186,7 @@ def train(tc, cfg: PPOConfig | None = None, resume: bool = False) -> list[dict]:
                        tc.checkpoint_every, resume)
     st = run.state
     k = int(st["stage"]) if st else 0
-    env = AssemblyVecEnv(num_envs=tc.num_envs, preset=tc.preset, threads=tc.threads)
+    env = AssemblyVecEnv(num_envs=tc.num_envs, config=tc.env_config(), threads=tc.threads)
     agent = PPOAgent(12, plan.reduction(k).shape[1], cfg, tc.seed, device)
     rng = np.random.default_rng(tc.seed)
     if st:
