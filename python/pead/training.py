@@ -238,7 +238,8 @@ class Run:
 
 
 def _config_diff(saved: dict[str, Any], new: dict[str, Any]) -> list[str]:
-    ignore = {"out", "device", "resume"}  # where and on what a run continues may change
+    # Where, on what and how fast a run continues may change: results do not depend on them.
+    ignore = {"out", "device", "resume", "threads", "checkpoint_every"}
     diff = []
     for section in sorted(set(saved) | set(new)):
         a, b = saved.get(section), new.get(section)
