@@ -237,6 +237,30 @@ class Run:
             self._bar.close()
 
 
+def open_run(tc: Any, algo: str, algo_cfg: Any, resume: bool) -> tuple[StagePlan, PlateauRule, str, Run, Any]:
+    """What both trainers start with: the stage plan and rule, the torch device, the ``Run``
+    (its ``state`` is the checkpoint to resume from, or None) and the vector env."""
+    from dataclasses import asdict
+
+    from pead.envs import AssemblyVecEnv
+
+    plan, rule = tc.plan()
+    device = resolve_device(tc.device)
+    run = Run(tc.run_dir(algo), {"algo": algo, "train": asdict(tc), algo: asdict(algo_cfg)}, tc.episodes,
+              tc.checkpoint_every, resume)
+    env = AssemblyVecEnv(num_envs=tc.num_envs, config=tc.env_config(), threads=tc.threads)
+    return plan, rule, device, run, env
+
+
+def restore_loop(st: dict[str, Any], env: Any) -> tuple[np.ndarray, np.ndarray, float, float, int]:
+    """Rebuilds the env from a checkpoint and returns the loop's (obs, episode returns,
+    optimisation s, extension s, episode the current stage began at)."""
+    torch.set_rng_state(st["rng"]["torch"])
+    env.restore(st["env"])
+    return (st["obs"].numpy(), st["ep_ret"].numpy(), float(st["opt_time_s"]), float(st["extension_time_s"]),
+            int(st["stage_start"]))
+
+
 def _config_diff(saved: dict[str, Any], new: dict[str, Any]) -> list[str]:
     # Where, on what and how fast a run continues may change: results do not depend on them.
     ignore = {"out", "device", "resume", "threads", "checkpoint_every"}

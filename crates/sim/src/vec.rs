@@ -167,6 +167,15 @@ impl VecSim {
     /// Steps every env, resetting instead those whose episode ended on the previous call
     /// (NEXT_STEP autoreset; see the module docs).
     pub fn step_autoreset(&mut self, actions: &[Vec6]) -> Result<Vec<StepResult>, SimError> {
+        self.step_all(actions, true)
+    }
+
+    /// Steps every env with its action; the first failing env is named in the error.
+    pub fn step(&mut self, actions: &[Vec6]) -> Result<Vec<StepResult>, SimError> {
+        self.step_all(actions, false)
+    }
+
+    fn step_all(&mut self, actions: &[Vec6], autoreset: bool) -> Result<Vec<StepResult>, SimError> {
         self.check_len("actions", actions.len())?;
         let (envs, states, history) = (&mut self.envs, &mut self.autoreset, &mut self.history);
         let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
@@ -175,35 +184,14 @@ impl VecSim {
                 .zip(history.par_iter_mut())
                 .zip(actions)
                 .map(|(((e, st), h), a)| {
-                    if st.pending || e.is_done() {
+                    if autoreset && (st.pending || e.is_done()) {
                         st.pending = false;
                         *h = Some(Vec::new());
                         return Ok(e.autoreset(st.next_seed()));
                     }
                     let r = e.step(a)?;
                     st.pending = r.terminated || r.truncated;
-                    if let Some(h) = h {
-                        h.push(*a);
-                    }
-                    Ok(r)
-                })
-                .collect()
-        });
-        Self::name_failures(results)
-    }
-
-    /// Steps every env with its action; the first failing env is named in the error.
-    pub fn step(&mut self, actions: &[Vec6]) -> Result<Vec<StepResult>, SimError> {
-        self.check_len("actions", actions.len())?;
-        let (envs, states, history) = (&mut self.envs, &mut self.autoreset, &mut self.history);
-        let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(states.par_iter_mut())
-                .zip(history.par_iter_mut())
-                .zip(actions)
-                .map(|(((e, st), h), a)| {
-                    let r = e.step(a)?;
-                    st.pending = r.terminated || r.truncated;
+                    // The record `restore` replays (none after `reset_with_errors`).
                     if let Some(h) = h {
                         h.push(*a);
                     }
@@ -248,16 +236,7 @@ impl VecSim {
                 .map(|(e, s)| Self::replay(e, s))
                 .collect()
         });
-        let obs = results
-            .into_iter()
-            .enumerate()
-            .map(|(env, r)| {
-                r.map_err(|e| SimError::InEnv {
-                    env,
-                    source: Box::new(e),
-                })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let obs = Self::name_failures(results)?;
         for ((st, h), s) in self
             .autoreset
             .iter_mut()
@@ -298,9 +277,7 @@ impl VecSim {
         Ok(obs)
     }
 
-    fn name_failures(
-        results: Vec<Result<StepResult, SimError>>,
-    ) -> Result<Vec<StepResult>, SimError> {
+    fn name_failures<T>(results: Vec<Result<T, SimError>>) -> Result<Vec<T>, SimError> {
         results
             .into_iter()
             .enumerate()

@@ -8,7 +8,6 @@ from __future__ import annotations
 import copy
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -218,31 +217,20 @@ class TrainConfig:
 def train(tc: TrainConfig, cfg: DDPGConfig | None = None, resume: bool = False) -> list[dict]:
     """Trains DDPG through ``tc``'s stages; returns the per-episode rows (also progress.csv).
     With ``resume`` it continues the run in ``tc.out`` from its last checkpoint, bit-identically."""
-    from dataclasses import asdict
-
     from pead import training
-    from pead.envs import AssemblyVecEnv
     from pead.logging_utils import plot_rewards
 
     cfg = cfg or DDPGConfig()
-    plan, rule = tc.plan()
-    device = training.resolve_device(tc.device)
-    out = tc.run_dir("ddpg")
-    run = training.Run(out, {"algo": "ddpg", "train": asdict(tc), "ddpg": asdict(cfg)}, tc.episodes,
-                       tc.checkpoint_every, resume)
+    plan, rule, device, run, env = training.open_run(tc, "ddpg", cfg, resume)
     st = run.state
     k = int(st["stage"]) if st else 0
-    env = AssemblyVecEnv(num_envs=tc.num_envs, config=tc.env_config(), threads=tc.threads)
     bound = float(env.config.compliance.action_ub)
     agent = DDPGAgent(12, plan.reduction(k).shape[1], bound, cfg, tc.seed, device=device)
     if st:
         agent.load_state_dict(st["agent"])
         agent.buffer.load_state_dict(st["buffer"])
         training.set_rng_state(agent.rng, st["rng"]["noise"])
-        torch.set_rng_state(st["rng"]["torch"])
-        obs, ep_ret = st["obs"].numpy(), st["ep_ret"].numpy()
-        env.restore(st["env"])
-        opt_time, ext_time, stage_start = float(st["opt_time_s"]), float(st["extension_time_s"]), int(st["stage_start"])
+        obs, ep_ret, opt_time, ext_time, stage_start = training.restore_loop(st, env)
     else:
         obs = env.reset(seed=tc.seed)[0] / OBS_SCALE
         ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
@@ -282,5 +270,5 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None, resume: bool = False) 
     run.checkpoint(snapshot(), complete=True)
     env.close()
     run.close()
-    plot_rewards(run.rows, Path(out) / "reward.png", f"DDPG {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
+    plot_rewards(run.rows, run.out / "reward.png", f"DDPG {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
     return run.rows

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -171,31 +171,20 @@ def train(tc, cfg: PPOConfig | None = None, resume: bool = False) -> list[dict]:
     """Trains PPO through the stages of ``tc`` (a ``pead.agents.ddpg.TrainConfig``); returns the
     episode rows. Checkpoints fall on memory boundaries (after an update), so a resumed run
     needs no half-filled memory and continues bit-identically."""
-    from pathlib import Path
-
     from pead import training
     from pead.agents.ddpg import OBS_SCALE
-    from pead.envs import AssemblyVecEnv
     from pead.logging_utils import plot_rewards
 
     cfg = cfg or PPOConfig()
-    plan, rule = tc.plan()
-    device = training.resolve_device(tc.device)
-    out = tc.run_dir("ppo")
-    run = training.Run(out, {"algo": "ppo", "train": asdict(tc), "ppo": asdict(cfg)}, tc.episodes,
-                       tc.checkpoint_every, resume)
+    plan, rule, device, run, env = training.open_run(tc, "ppo", cfg, resume)
     st = run.state
     k = int(st["stage"]) if st else 0
-    env = AssemblyVecEnv(num_envs=tc.num_envs, config=tc.env_config(), threads=tc.threads)
     agent = PPOAgent(12, plan.reduction(k).shape[1], cfg, tc.seed, device)
     rng = np.random.default_rng(tc.seed)
     if st:
         agent.load_state_dict(st["agent"])
         training.set_rng_state(rng, st["rng"]["minibatch"])
-        torch.set_rng_state(st["rng"]["torch"])
-        obs, ep_ret = st["obs"].numpy(), st["ep_ret"].numpy()
-        env.restore(st["env"])
-        opt_time, ext_time, stage_start = float(st["opt_time_s"]), float(st["extension_time_s"]), int(st["stage_start"])
+        obs, ep_ret, opt_time, ext_time, stage_start = training.restore_loop(st, env)
     else:
         obs = env.reset(seed=tc.seed)[0] / OBS_SCALE
         ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
@@ -243,5 +232,5 @@ def train(tc, cfg: PPOConfig | None = None, resume: bool = False) -> list[dict]:
                            complete=run.episodes >= tc.episodes)
     env.close()
     run.close()
-    plot_rewards(run.rows, Path(out) / "reward.png", f"PPO {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
+    plot_rewards(run.rows, run.out / "reward.png", f"PPO {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
     return run.rows
