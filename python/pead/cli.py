@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     tr.add_argument("--resume", metavar="DIR", default="",
                     help="continue the run in DIR from its last checkpoint with its saved settings")
     _add_dataclass_args(tr, TrainConfig)
-    demo = sub.add_parser("demo", help="a short PEAD-DDPG run on the paper task, then its evaluation")
+    demo = sub.add_parser("demo", help="a short PEAD-DDPG run on the paper task (about 20 s), then its evaluation")
     demo.add_argument("--out", default="runs/demo", help="run directory (default: runs/demo)")
     demo.add_argument("--episodes", type=int, default=80, help="episodes to train (default: 80)")
     demo.add_argument("--extend-at", type=int, default=40, help="extension episode (default: 40)")
