@@ -60,7 +60,7 @@ def test_ddpg_extension_preserves_policy_values_targets_buffer_and_noise(name, f
         # Training continues in 6-D without NaN.
         for _ in range(20):
             losses = agent.update(agent.buffer.sample(32))
-            assert all(np.isfinite(v) for v in losses.values())
+            assert all(np.isfinite(float(v)) for v in losses.values())
     finally:
         torch.set_default_dtype(torch.float32)
 

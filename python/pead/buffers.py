@@ -30,13 +30,14 @@ class ReplayBuffer:
         self.rng = np.random.default_rng(seed)
 
     def add(self, obs: np.ndarray, act: np.ndarray, rew: np.ndarray, next_obs: np.ndarray, done: np.ndarray) -> None:
-        """Adds a batch of transitions (one per row)."""
-        for i in range(len(obs)):
-            j = self.pos
-            self.obs[j], self.act[j], self.rew[j] = obs[i], act[i], rew[i]
-            self.next_obs[j], self.done[j] = next_obs[i], done[i]
-            self.pos = (self.pos + 1) % self.capacity
-            self.size = min(self.size + 1, self.capacity)
+        """Adds a batch of transitions (one per row), overwriting the oldest when full."""
+        if len(obs) > self.capacity:  # only the newest rows fit
+            obs, act, rew, next_obs, done = (x[-self.capacity:] for x in (obs, act, rew, next_obs, done))
+        idx = (self.pos + np.arange(len(obs))) % self.capacity
+        self.obs[idx], self.act[idx], self.rew[idx] = obs, act, rew
+        self.next_obs[idx], self.done[idx] = next_obs, done
+        self.pos = int((self.pos + len(obs)) % self.capacity)
+        self.size = min(self.size + len(obs), self.capacity)
 
     def sample(self, n: int) -> Batch:
         """Uniform minibatch of n transitions."""

@@ -97,13 +97,14 @@ class StagePlan:
             raise ConfigError(f"invalid config: stage {self.names[k]} is not contained in {self.names[k + 1]}")
         return _exact(np.linalg.pinv(ext)), ext
 
-    def due(self, k: int, episodes: int, stage_rewards: list[float], rule: PlateauRule) -> bool:
-        """Whether stage k (not the last) ends now, after ``episodes`` finished episodes."""
+    def due(self, k: int, rows: list[dict[str, Any]], stage_start: int, rule: PlateauRule) -> bool:
+        """Whether stage k (not the last) ends now, given the logged episode ``rows`` and the
+        episode count at which stage k began."""
         if k >= len(self.names) - 1:
             return False
         if self.extend_at is None:
-            return plateau_reached(stage_rewards, rule)
-        return episodes >= self.extend_at[k]
+            return plateau_reached([r["reward"] for r in rows[stage_start:]], rule)
+        return len(rows) >= self.extend_at[k]
 
 
 @dataclass
@@ -193,8 +194,8 @@ class Run:
         """Wall-clock seconds of training, resumed runs included."""
         return time.perf_counter() - self._t0
 
-    def losses(self, values: dict[str, float]) -> None:
-        """Latest losses; written to TensorBoard with the next episode."""
+    def losses(self, values: dict[str, Any]) -> None:
+        """Latest losses (floats or 0-d tensors); written to TensorBoard with the next episode."""
         self._losses.update(values)
 
     def episode(self, reward: float, info: dict[str, Any], i: int | np.integer, **extra: Any) -> None:
@@ -209,7 +210,7 @@ class Run:
                 self._writer.add_scalar(f"charts/{key}", float(row[key]), n)
             self._writer.add_scalar("charts/steps_per_s", self.steps / max(row["wall_time_s"], 1e-9), n)
             for key, v in self._losses.items():
-                self._writer.add_scalar(key, v, n)
+                self._writer.add_scalar(key, float(v), n)
         if self._bar is not None:
             last = self.rows[-10:]
             self._bar.set_postfix(reward=f"{np.mean([r['reward'] for r in last]):.2f}",

@@ -357,17 +357,20 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
 mod tests {
     use super::*;
 
+    /// Whether a point (mm) lies strictly inside one of the (centre, half-extent) boxes.
+    fn inside_any(boxes: &[([f64; 3], [f64; 3])], p: [f64; 3]) -> bool {
+        boxes
+            .iter()
+            .any(|(c, h)| (0..3).all(|k| (p[k] - c[k]).abs() < h[k]))
+    }
+
     #[test]
     fn block_has_three_holes_and_a_floor() {
         let g = GeometryConfig::default();
         let holes = vec![[-25.0, -20.0], [25.0, -20.0], [-25.0, 20.0]];
         let boxes = block_cuboids_mm(&g, &holes);
         // Points at hole centres are free; a point between holes is solid.
-        let solid = |x: f64, y: f64, z: f64| {
-            boxes
-                .iter()
-                .any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
-        };
+        let solid = |x: f64, y: f64, z: f64| inside_any(&boxes, [x, y, z]);
         for h in &holes {
             assert!(!solid(h[0], h[1], -15.0));
             assert!(!solid(h[0] + 4.9, h[1] - 4.9, -29.9));
@@ -393,11 +396,7 @@ mod tests {
         };
         let holes = vec![[-25.0, -20.0], [25.0, -20.0], [-25.0, 20.0]];
         let boxes = block_cuboids_mm(&g, &holes);
-        let solid = |x: f64, y: f64, z: f64| {
-            boxes
-                .iter()
-                .any(|(c, h)| (0..3).all(|k| ([x, y, z][k] - c[k]).abs() < h[k]))
-        };
+        let solid = |x: f64, y: f64, z: f64| inside_any(&boxes, [x, y, z]);
         for h in &holes {
             assert!(
                 !solid(h[0] + 5.25, h[1], -15.0),

@@ -85,7 +85,7 @@ class DDPGAgent:
             a = a + self.rng.normal(self.noise_mean, self.noise_std, a.shape)
         return np.clip(a, -self.bound, self.bound).astype(np.float32)
 
-    def update(self, batch: Batch) -> dict[str, float]:
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One critic and one actor step, then soft target updates."""
         dtype = self.actor.out.weight.dtype
         t = lambda x: torch.as_tensor(x, dtype=dtype, device=self.device)  # noqa: E731
@@ -103,7 +103,8 @@ class DDPGAgent:
         with torch.no_grad():
             for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
                 torch._foreach_lerp_(list(tgt.parameters()), list(net.parameters()), self.cfg.tau)
-        return {"losses/qf_loss": q_loss.item(), "losses/actor_loss": pi_loss.item()}
+        # Detached tensors, not floats: .item() per update would force a device sync on the hot path.
+        return {"losses/qf_loss": q_loss.detach(), "losses/actor_loss": pi_loss.detach()}
 
     def state_dict(self) -> dict:
         """Networks, targets, optimizers and noise as tensors (see ``pead.checkpoint``)."""
@@ -254,7 +255,7 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None, resume: bool = False) 
         for i in np.flatnonzero(live & (term | trunc)):
             run.episode(ep_ret[i], info, i, action_dim=agent.act_dim, opt_time_s=opt_time, extension_time_s=ext_time)
             ep_ret[i] = 0.0
-            if plan.due(k, run.episodes, [r["reward"] for r in run.rows[stage_start:]], rule):
+            if plan.due(k, run.rows, stage_start, rule):
                 te = time.perf_counter()
                 agent.extend(*plan.step_mapping(k))
                 k, stage_start, ext_k = k + 1, run.episodes, plan.extension(k + 1)

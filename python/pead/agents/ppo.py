@@ -191,7 +191,7 @@ def train(tc, cfg: PPOConfig | None = None, resume: bool = False) -> list[dict]:
     n, T = tc.num_envs, cfg.rollout_steps
     while run.episodes < tc.episodes:
         # Right after a sync, before the next memory is sampled: the paper's extension moment.
-        if plan.due(k, run.episodes, [r["reward"] for r in run.rows[stage_start:]], rule):
+        if plan.due(k, run.rows, stage_start, rule):
             te = time.perf_counter()
             agent.extend(plan.step_mapping(k)[1])
             k, stage_start = k + 1, run.episodes
