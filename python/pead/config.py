@@ -72,6 +72,9 @@ class Physics:
     """Contact prediction distance, mm."""
     soft_ccd_mm: float = _d("physics.soft_ccd_mm")
     """Velocity-based contact prediction of the pegs, mm (0: off)."""
+    solver_contact_gap_mm: float = _d("physics.solver_contact_gap_mm")
+    """Predicted contacts nearer than this always reach the solver, farther ones only if their
+    approach closes them within a step, mm (≥ prediction_distance_mm: all)."""
     allowed_linear_error_mm: float = _d("physics.allowed_linear_error_mm")
     """Penetration left uncorrected, mm."""
     coupling_linear_stiffness_n_per_m: float = _d("physics.coupling_linear_stiffness_n_per_m")

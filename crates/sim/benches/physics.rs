@@ -14,7 +14,7 @@ fn benches(c: &mut Criterion) {
     let mut env = AssemblyEnv::new(SimConfig::paper()).expect("paper preset is valid");
     env.reset_with_error(&corner());
     c.bench_function("physics_step_in_contact", |b| {
-        b.iter(|| env.world_mut().step())
+        b.iter(|| env.physics_step())
     });
     let mut seed = 0;
     c.bench_function("reset", |b| {

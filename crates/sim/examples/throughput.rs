@@ -16,31 +16,48 @@ fn physics_step_us(config: &SimConfig, error: [f64; 6], push_mm: f64) -> (f64, f
     let info = env.scene().clone();
     let mut pose = *env.world().bodies[info.ee].position();
     pose.translation.z -= push_mm * 1e-3;
-    let w = env.world_mut();
-    w.bodies[info.ee].set_next_kinematic_position(pose);
+    env.world_mut().bodies[info.ee].set_next_kinematic_position(pose);
     for _ in 0..50 {
-        w.step();
+        env.physics_step();
     }
     let n = 2000;
     let t = Instant::now();
     for _ in 0..n {
-        w.step();
+        env.physics_step();
     }
     let us = t.elapsed().as_secs_f64() * 1e6 / n as f64;
     (us, env.max_penetration_m() * 1e6)
 }
 
-/// Control steps/s over `episodes × envs` autoreset episodes, worst penetration, success rate.
-fn episodes(config: &SimConfig, envs: usize, threads: usize, episodes: usize) -> (f64, f64, f64) {
+/// FNV-1a over the bits of every observation and reward: equal digests mean bit-identical
+/// trajectories, so two builds (or CPUs) can be compared from their JSON lines.
+fn fold_digest(digest: &mut u64, values: impl IntoIterator<Item = f64>) {
+    for v in values {
+        for b in v.to_bits().to_le_bytes() {
+            *digest = (*digest ^ b as u64).wrapping_mul(0x100_0000_01b3);
+        }
+    }
+}
+
+/// Control steps/s over `episodes × envs` autoreset episodes, worst penetration, success rate,
+/// and the trajectory digest.
+fn episodes(
+    config: &SimConfig,
+    envs: usize,
+    threads: usize,
+    episodes: usize,
+) -> (f64, f64, f64, u64) {
     let mut sim = VecSim::new(config.clone(), envs, threads).expect("valid config");
     sim.reset(&(0..envs as u64).collect::<Vec<_>>())
         .expect("seeds match");
     let actions = vec![[0.0; 6]; envs];
     let (mut steps, mut finished, mut success) = (0usize, 0usize, 0usize);
     let mut max_pen: f64 = 0.0;
+    let mut digest = 0xcbf2_9ce4_8422_2325;
     let t = Instant::now();
     while finished < episodes * envs {
         for r in sim.step_autoreset(&actions).expect("finite actions") {
+            fold_digest(&mut digest, r.obs.iter().copied().chain([r.reward]));
             if r.info.autoreset {
                 continue;
             }
@@ -53,7 +70,7 @@ fn episodes(config: &SimConfig, envs: usize, threads: usize, episodes: usize) ->
         }
     }
     let rate = steps as f64 / t.elapsed().as_secs_f64();
-    (rate, max_pen, success as f64 / finished as f64)
+    (rate, max_pen, success as f64 / finished as f64, digest)
 }
 
 /// Batch steps/s of `VecSim::step_autoreset` with zero actions: the same work as
@@ -115,8 +132,9 @@ fn main() {
         config.init.approach_s * 1e3
     );
 
-    let (r1, pen1, succ1) = episodes(&config, envs, 1, eps);
-    let (r2, pen2, _) = episodes(&config, envs, 2, eps);
+    let (r1, pen1, succ1, digest) = episodes(&config, envs, 1, eps);
+    let (r2, pen2, _, digest2) = episodes(&config, envs, 2, eps);
+    assert_eq!(digest, digest2, "1 and 2 threads must give bit-identical trajectories");
     println!(
         "episodes ({envs} envs x {eps}): 1 thread {r1:.0} ctrl steps/s, 2 threads {r2:.0} ctrl steps/s ({:.2}x), success {:.0} %",
         r2 / r1,
@@ -129,7 +147,7 @@ fn main() {
     let max_pen = pen1.max(pen2).max(pen_c).max(pen_w);
     println!("max penetration {max_pen:.2} µm; memory {bytes_per_env:.0} B/env");
     println!(
-        "{{\"preset\":\"{preset}\",\"ctrl_steps_per_s_1t\":{r1:.1},\"ctrl_steps_per_s_2t\":{r2:.1},\"reset_us\":{reset_us:.2},\"max_penetration_um\":{max_pen:.3},\"bytes_per_env\":{bytes_per_env:.0},\"physics_free_us\":{free_us:.2},\"physics_contact_us\":{contact_us:.2},\"physics_wedged_us\":{wedged_us:.2}}}"
+        "{{\"preset\":\"{preset}\",\"ctrl_steps_per_s_1t\":{r1:.1},\"ctrl_steps_per_s_2t\":{r2:.1},\"reset_us\":{reset_us:.2},\"max_penetration_um\":{max_pen:.3},\"bytes_per_env\":{bytes_per_env:.0},\"physics_free_us\":{free_us:.2},\"physics_contact_us\":{contact_us:.2},\"physics_wedged_us\":{wedged_us:.2},\"digest\":\"{digest:016x}\"}}"
     );
 }
 

@@ -72,6 +72,11 @@ pub struct PhysicsConfig {
     /// Velocity-based contact prediction of the peg group (Rapier soft CCD), mm; 0 disables.
     /// Off by default: 0.2 mm made the worst corner penetrate 39 µm instead of 9 µm.
     pub soft_ccd_mm: f64,
+    /// Gap below which a predicted contact always enters the solver, mm. A farther one enters
+    /// only if the bodies' approach speed, with a safety factor of two, closes it within one
+    /// step (`contact_filter`); detection still reaches `prediction_distance_mm`. A value
+    /// ≥ `prediction_distance_mm` sends every predicted contact to the solver.
+    pub solver_contact_gap_mm: f64,
     /// Penetration the solver leaves uncorrected, mm.
     pub allowed_linear_error_mm: f64,
     /// Robot + sensor translational stiffness (per axis), N/m.
@@ -88,7 +93,7 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         Self {
             dt_s: 1e-3,
-            solver_iterations: 8,
+            solver_iterations: 5,
             pgs_iterations: 4,
             control_period_s: 0.05,
             friction: 0.3,
@@ -96,6 +101,7 @@ impl Default for PhysicsConfig {
             contact_damping_ratio: 1.0,
             prediction_distance_mm: 0.05,
             soft_ccd_mm: 0.0,
+            solver_contact_gap_mm: 0.01,
             allowed_linear_error_mm: 0.001,
             coupling_linear_stiffness_n_per_m: 1e5,
             coupling_angular_stiffness_nm_per_rad: 400.0,
@@ -271,6 +277,7 @@ impl SimConfig {
         positive("physics.prediction_distance_mm", p.prediction_distance_mm)?;
         non_negative("physics.allowed_linear_error_mm", p.allowed_linear_error_mm)?;
         non_negative("physics.soft_ccd_mm", p.soft_ccd_mm)?;
+        non_negative("physics.solver_contact_gap_mm", p.solver_contact_gap_mm)?;
         positive(
             "physics.coupling_linear_stiffness_n_per_m",
             p.coupling_linear_stiffness_n_per_m,

@@ -12,6 +12,7 @@
 //! on arrival), so the success sample is an arrival, not an impact into the hole floor.
 
 use crate::config::SimConfig;
+use crate::contact_filter::ContactFilter;
 use crate::error::SimError;
 use crate::rng::SplitMix64;
 use crate::scene::{self, M_PER_MM, SceneInfo};
@@ -117,6 +118,12 @@ pub struct AssemblyEnv {
     max_pen_m: f64,
     done: bool,
     error: Vec6,
+    filter: ContactFilter,
+}
+
+/// Advances the world one physics step through the contact filter.
+fn physics_step(world: &mut PhysicsWorld, filter: &ContactFilter) {
+    world.step_with_events(filter, &());
 }
 
 impl AssemblyEnv {
@@ -124,8 +131,9 @@ impl AssemblyEnv {
     pub fn new(config: SimConfig) -> Result<Self, SimError> {
         config.validate()?;
         let (mut world, info) = scene::build(&config);
+        let filter = ContactFilter::new(&config.physics);
         for _ in 0..SETTLE_STEPS {
-            world.step();
+            physics_step(&mut world, &filter);
         }
         let snapshot = Snapshot::take(&world);
         let hole_frame = scene::aligned_pose(&config.geometry, 0.0);
@@ -144,6 +152,7 @@ impl AssemblyEnv {
             max_pen_m: 0.0,
             done: true,
             error: [0.0; 6],
+            filter,
         })
     }
 
@@ -180,7 +189,7 @@ impl AssemblyEnv {
         for i in 1..=n {
             let pose = start.lerp(&cmd, i as f64 / n as f64);
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
-            self.world.step();
+            physics_step(&mut self.world, &self.filter);
             self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
         }
         self.cmd = cmd;
@@ -224,7 +233,7 @@ impl AssemblyEnv {
         for i in 1..=n {
             let pose = prev.lerp(&target, i as f64 / n as f64);
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
-            self.world.step();
+            physics_step(&mut self.world, &self.filter);
             reached = pose;
             self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
             if self.peg_depth_mm() >= goal_mm {
@@ -283,6 +292,13 @@ impl AssemblyEnv {
                 ..StepInfo::default()
             },
         }
+    }
+
+    /// Advances the world one physics step (`physics.dt_s`) with the end effector's current
+    /// kinematic target, through the solver-contact filter. Tests and benchmarks that drive the
+    /// world by hand use this rather than `world_mut().step()`, so they see the same physics.
+    pub fn physics_step(&mut self) {
+        physics_step(&mut self.world, &self.filter);
     }
 
     /// The current state (eq. 1).

@@ -6,6 +6,7 @@
 //! Rapier. `docs/physics.md` documents frames, signs and every contact parameter.
 
 pub mod config;
+pub mod contact_filter;
 pub mod env;
 pub mod error;
 pub mod keys;

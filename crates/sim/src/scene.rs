@@ -285,6 +285,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         )
         .translation(v3_mm([q[0], q[1], -g.peg_length_mm / 2.0]))
         .density(g.peg_density_kg_m3)
+        .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
         .friction(p.friction)
         .friction_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(col, Some(pegs));

@@ -17,7 +17,7 @@ pub fn hold(env: &mut AssemblyEnv, pose: Pose, steps: usize) -> f64 {
     let mut worst: f64 = 0.0;
     for _ in 0..steps {
         env.world_mut().bodies[ee].set_next_kinematic_position(pose);
-        env.world_mut().step();
+        env.physics_step();
         worst = worst.max(env.max_penetration_m());
     }
     worst
@@ -31,7 +31,7 @@ pub fn move_to(env: &mut AssemblyEnv, pose: Pose, steps: usize) -> f64 {
     for i in 1..=steps {
         let p = start.lerp(&pose, i as f64 / steps as f64);
         env.world_mut().bodies[ee].set_next_kinematic_position(p);
-        env.world_mut().step();
+        env.physics_step();
         worst = worst.max(env.max_penetration_m());
     }
     worst
