@@ -1,6 +1,7 @@
-"""DDPG update throughput and the wall-clock of one default PEAD-DDPG run (300 episodes,
-extension at 150, 4 envs), ending with one JSON line: ``ddpg_updates_per_s``,
-``pead_ddpg_run_s``, ``pead_ddpg_opt_s``.
+"""DDPG update throughput, quiet and with another process keeping one core busy, and the
+wall-clock of one default PEAD-DDPG run (300 episodes, extension at 150, 4 envs), ending with
+one JSON line: ``ddpg_updates_per_s``, ``ddpg_updates_per_s_busy``, ``pead_ddpg_run_s``,
+``pead_ddpg_opt_s``. Torch runs with the training default, ``TrainConfig.torch_threads``.
 
     .venv/bin/python benches/train_ddpg.py [--episodes 300]
 """
@@ -9,10 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
+import sys
 import tempfile
 import time
 
 import numpy as np
+import torch
 
 from pead.agents.ddpg import DDPGAgent, DDPGConfig, TrainConfig, train
 
@@ -31,19 +35,34 @@ def updates_per_s(n: int = 2000) -> float:
     return n / (time.perf_counter() - t)
 
 
+def busy_updates_per_s() -> float:
+    """Updates/s while a spinning process occupies one core, as on a shared machine."""
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.5)
+        return updates_per_s()
+    finally:
+        spinner.kill()
+        spinner.wait()
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--episodes", type=int, default=300)
     args = p.parse_args()
+    torch.set_num_threads(TrainConfig().torch_threads)
     ups = updates_per_s()
-    print(f"DDPG updates (batch 64, 32-unit nets, CPU): {ups:.0f}/s")
+    busy = busy_updates_per_s()
+    print(f"DDPG updates (batch 64, 32-unit nets, CPU, {torch.get_num_threads()} torch thread(s)): "
+          f"{ups:.0f}/s quiet, {busy:.0f}/s with one core busy ({busy / ups:.2f}x)")
     with tempfile.TemporaryDirectory() as d:
         t = time.perf_counter()
         rows = train(TrainConfig(mode="pead", episodes=args.episodes, extend_at=str(args.episodes // 2), out=d))
         wall = time.perf_counter() - t
     opt = rows[-1]["opt_time_s"]
     print(f"PEAD-DDPG, {args.episodes} episodes: {wall:.1f} s wall, {opt:.1f} s optimisation")
-    print(json.dumps({"ddpg_updates_per_s": round(ups, 1), "pead_ddpg_run_s": round(wall, 2),
+    print(json.dumps({"ddpg_updates_per_s": round(ups, 1), "ddpg_updates_per_s_busy": round(busy, 1),
+                      "pead_ddpg_run_s": round(wall, 2),
                       "pead_ddpg_opt_s": round(opt, 2), "episodes": args.episodes}))
 
 

@@ -9,7 +9,7 @@ Spec (every key optional except ``grid``)::
     name = "fig6"
     [base]                    # settings shared by every run
     episodes = 300
-    threads = 1               # Rust + torch threads per run: workers = cores // threads
+    threads = 1               # Rust threads per run (torch: torch_threads, 1): workers = cores // threads
     ddpg.noise_std = 0.2      # algorithm hyperparameters as algo.field
     [[grid]]                  # each table: lists are crossed, scalars fixed
     algo = ["ddpg", "ppo"]
@@ -174,12 +174,10 @@ def run_one(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
     """Trains (resuming if interrupted) and evaluates one run; returns its summary. Runs in a
     worker process or a Ray task, so it takes and returns plain values."""
     import numpy as np
-    import torch
 
     from pead.agents import ddpg, ppo
     from pead.evaluation import compare
 
-    torch.set_num_threads(max(1, int(run.train.get("threads", TRAIN_FIELDS["threads"].default))))
     out = Path(sweep_dir) / "runs" / run.name
     if is_finished(out):
         return json.loads((out / "summary.json").read_text())

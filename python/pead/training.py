@@ -246,6 +246,8 @@ def open_run(tc: Any, algo: str, algo_cfg: Any, resume: bool) -> tuple[StagePlan
     from pead.envs import AssemblyVecEnv
 
     plan, rule = tc.plan()
+    # Env steps (Rust pool) and updates (torch) alternate, so each may use the cores in turn.
+    torch.set_num_threads(max(1, tc.torch_threads))
     device = resolve_device(tc.device)
     run = Run(tc.run_dir(algo), {"algo": algo, "train": asdict(tc), algo: asdict(algo_cfg)}, tc.episodes,
               tc.checkpoint_every, resume)

@@ -167,7 +167,10 @@ class TrainConfig:
     num_envs: int = 4
     """Parallel environments (stepped together in Rust)."""
     threads: int = 2
-    """Rust worker threads."""
+    """Rust worker threads (they step the envs while torch waits)."""
+    torch_threads: int = 1
+    """torch intra-op threads. One is fastest for these small nets, and unlike torch's default
+    (every core) it does not collapse when another process keeps a core busy."""
     seed: int = 0
     """Seed of torch, numpy and the environments."""
     preset: str = "paper"

@@ -1,6 +1,6 @@
 //! Argument and override helpers shared by the examples.
 
-use pead_sim::SimConfig;
+use pead_sim::{ConfigValue, SimConfig};
 
 /// The value after `--name`, or `default`.
 pub fn arg(name: &str, default: &str) -> String {
@@ -11,8 +11,25 @@ pub fn arg(name: &str, default: &str) -> String {
         .unwrap_or_else(|| default.to_string())
 }
 
-/// The preset named by `--preset` (default `paper`) with `PEAD_*` environment overrides, for
-/// parameter sweeps: `PEAD_DT_S`, `PEAD_ITERS`, `PEAD_PGS`, `PEAD_PRED_MM`, `PEAD_FREQ_HZ`,
+/// Every `--set key=value` pair (numbers only, e.g. `--set physics.solver_iterations=8`),
+/// applied with `SimConfig::set`: the config's own names, types and checks.
+fn apply_sets(c: &mut SimConfig) {
+    let args: Vec<String> = std::env::args().collect();
+    for pair in args.windows(2).filter(|w| w[0] == "--set").map(|w| &w[1]) {
+        let (key, value) = pair
+            .split_once('=')
+            .unwrap_or_else(|| panic!("--set {pair}: expected key=value"));
+        let value: f64 = value
+            .parse()
+            .unwrap_or_else(|_| panic!("--set {pair}: {value} is not a number"));
+        if let Err(e) = c.set(key, &ConfigValue::Number(value)) {
+            panic!("--set {pair}: {e}");
+        }
+    }
+}
+
+/// The preset named by `--preset` (default `paper`) with `--set key=value` overrides (any
+/// numeric config field) and, for older scripts, `PEAD_*` environment overrides: `PEAD_DT_S`, `PEAD_ITERS`, `PEAD_PGS`, `PEAD_PRED_MM`, `PEAD_FREQ_HZ`,
 /// `PEAD_FRICTION`, `PEAD_POS_ERR_MM`, `PEAD_ROT_ERR_DEG`, `PEAD_K_LIN`, `PEAD_K_ROT`,
 /// `PEAD_F_LIMIT`, `PEAD_M_LIMIT`. Panics with the field's name on an invalid result.
 pub fn config_from_args() -> (String, SimConfig) {
@@ -59,6 +76,7 @@ pub fn config_from_args() -> (String, SimConfig) {
     if let Some(v) = get("PEAD_M_LIMIT") {
         c.episode.moment_limit_nm = v;
     }
+    apply_sets(&mut c);
     if let Err(e) = c.validate() {
         panic!("{e}");
     }
