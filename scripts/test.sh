@@ -4,5 +4,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --all-targets --locked
+bash scripts/check_cpu_levels.sh
 bash scripts/setup.sh
 .venv/bin/python -m pytest -q tests
