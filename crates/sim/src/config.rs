@@ -101,7 +101,7 @@ impl Default for PhysicsConfig {
             contact_damping_ratio: 1.0,
             prediction_distance_mm: 0.05,
             soft_ccd_mm: 0.0,
-            solver_contact_gap_mm: 0.01,
+            solver_contact_gap_mm: 0.005,
             allowed_linear_error_mm: 0.001,
             coupling_linear_stiffness_n_per_m: 1e5,
             coupling_angular_stiffness_nm_per_rad: 400.0,

@@ -1,11 +1,16 @@
-//! Drops speculative solver contacts that cannot close within one physics step.
+//! Drops predicted solver contacts that cannot close within one physics step.
 //!
 //! With a 0.05 mm prediction distance and a 0.05 mm clearance, every wall of every hole is in
-//! prediction range, so ~48 face points enter the solver at each substep although a peg
+//! prediction range, so ~40 face points enter the solver at each substep although a peg
 //! touches one or two walls. A point whose gap exceeds what the bodies' relative motion can
-//! close in one step carries no impulse: the solver only pays for it. Detection keeps the full
-//! prediction distance (the narrow phase, and so the penetration diagnostic, see every point);
-//! only the solver's copy is filtered, once per step.
+//! close in one step carries no impulse: the solver only pays for it (each manifold is its own
+//! colour and SIMD bundle, because every contact shares the one dynamic peg body). Detection
+//! keeps the full prediction distance, so the narrow phase and the penetration diagnostic see
+//! every point; only the solver's copy is filtered, once per step.
+//!
+//! The reach of a point is its approach speed at the start of the step, plus any increase
+//! over the last step (the speed extrapolated one step ahead), times two steps. Loaded
+//! contacts sit within 1 µm (measured), so the fixed gap keeps them whatever their speed.
 
 use crate::config::PhysicsConfig;
 use crate::scene::M_PER_MM;
@@ -19,24 +24,47 @@ pub const VELOCITY_FACTOR: f64 = 2.0;
 pub struct ContactFilter {
     /// Physics step, s.
     pub dt_s: f64,
-    /// Gap kept whatever the velocity, m.
+    /// Gap below which a contact is always solved, m.
     pub gap_m: f64,
+    /// The body whose velocity history is tracked (the peg group).
+    pub body: RigidBodyHandle,
+    /// That body's linear velocity at the start of the previous step, m/s.
+    pub prev_linvel: Vector,
+    /// That body's angular velocity at the start of the previous step, rad/s.
+    pub prev_angvel: Vector,
 }
 
 impl ContactFilter {
-    /// The filter for `physics.dt_s` and `physics.solver_contact_gap_mm`.
-    pub fn new(physics: &PhysicsConfig) -> Self {
+    /// The filter for `physics.dt_s` and `physics.solver_contact_gap_mm`, tracking `body`.
+    pub fn new(physics: &PhysicsConfig, body: RigidBodyHandle) -> Self {
         Self {
             dt_s: physics.dt_s,
             gap_m: physics.solver_contact_gap_mm * M_PER_MM,
+            body,
+            prev_linvel: Vector::ZERO,
+            prev_angvel: Vector::ZERO,
         }
     }
-}
 
-fn point_velocity(bodies: &RigidBodySet, h: Option<RigidBodyHandle>, p: Vector) -> Vector {
-    match h.and_then(|h| bodies.get(h)) {
-        Some(b) => b.velocity_at_point(p),
-        None => Vector::ZERO,
+    /// Records the tracked body's velocity before a step, for the next step's extrapolation.
+    pub fn record(&mut self, bodies: &RigidBodySet) {
+        let b = &bodies[self.body];
+        self.prev_linvel = b.linvel();
+        self.prev_angvel = b.angvel();
+    }
+
+    /// (velocity, increase of velocity over the last step) of `h`'s material point at `p`, m/s.
+    fn point_motion(&self, bodies: &RigidBodySet, h: Option<RigidBodyHandle>, p: Vector) -> (Vector, Vector) {
+        let Some(b) = h.and_then(|h| bodies.get(h)) else {
+            return (Vector::ZERO, Vector::ZERO);
+        };
+        let v = b.velocity_at_point(p);
+        if h != Some(self.body) {
+            return (v, Vector::ZERO);
+        }
+        let r = p - b.center_of_mass();
+        let prev = self.prev_linvel + self.prev_angvel.cross(r);
+        (v, v - prev)
     }
 }
 
@@ -49,9 +77,9 @@ impl PhysicsHooks for ContactFilter {
         m.solver_contacts.retain(|c| {
             // Inside the hook the anchors are world points; the gap (p2 − p1)·n closes at
             // (v1 − v2)·n.
-            let approach = (point_velocity(bodies, b1, c.anchor1)
-                - point_velocity(bodies, b2, c.anchor2))
-            .dot(n);
+            let (v1, dv1) = self.point_motion(bodies, b1, c.anchor1);
+            let (v2, dv2) = self.point_motion(bodies, b2, c.anchor2);
+            let approach = (v1 - v2).dot(n) + (dv1 - dv2).dot(n).max(0.0);
             c.dist <= self.gap_m + reach * approach.max(0.0)
         });
     }

@@ -122,8 +122,10 @@ pub struct AssemblyEnv {
 }
 
 /// Advances the world one physics step through the contact filter.
-fn physics_step(world: &mut PhysicsWorld, filter: &ContactFilter) {
-    world.step_with_events(filter, &());
+fn physics_step(world: &mut PhysicsWorld, filter: &mut ContactFilter) {
+    let before = *filter;
+    filter.record(&world.bodies);
+    world.step_with_events(&before, &());
 }
 
 impl AssemblyEnv {
@@ -131,9 +133,9 @@ impl AssemblyEnv {
     pub fn new(config: SimConfig) -> Result<Self, SimError> {
         config.validate()?;
         let (mut world, info) = scene::build(&config);
-        let filter = ContactFilter::new(&config.physics);
+        let mut filter = ContactFilter::new(&config.physics, info.pegs);
         for _ in 0..SETTLE_STEPS {
-            physics_step(&mut world, &filter);
+            physics_step(&mut world, &mut filter);
         }
         let snapshot = Snapshot::take(&world);
         let hole_frame = scene::aligned_pose(&config.geometry, 0.0);
@@ -170,6 +172,8 @@ impl AssemblyEnv {
     /// Resets with a given commanded-pose error [x, y, z (mm), rx, ry, rz (rad, rotation vector)].
     pub fn reset_with_error(&mut self, error: &Vec6) -> Observation {
         self.snapshot.restore(&mut self.world);
+        // The restored world is at rest: no velocity history to extrapolate.
+        self.filter.record(&self.world.bodies);
         let start = *self.world.bodies[self.info.ee].position();
         let offset = Pose::from_parts(
             Vector::new(error[0], error[1], error[2]) * M_PER_MM,
@@ -189,7 +193,7 @@ impl AssemblyEnv {
         for i in 1..=n {
             let pose = start.lerp(&cmd, i as f64 / n as f64);
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
-            physics_step(&mut self.world, &self.filter);
+            physics_step(&mut self.world, &mut self.filter);
             self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
         }
         self.cmd = cmd;
@@ -233,7 +237,7 @@ impl AssemblyEnv {
         for i in 1..=n {
             let pose = prev.lerp(&target, i as f64 / n as f64);
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
-            physics_step(&mut self.world, &self.filter);
+            physics_step(&mut self.world, &mut self.filter);
             reached = pose;
             self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
             if self.peg_depth_mm() >= goal_mm {
@@ -298,7 +302,7 @@ impl AssemblyEnv {
     /// kinematic target, through the solver-contact filter. Tests and benchmarks that drive the
     /// world by hand use this rather than `world_mut().step()`, so they see the same physics.
     pub fn physics_step(&mut self) {
-        physics_step(&mut self.world, &self.filter);
+        physics_step(&mut self.world, &mut self.filter);
     }
 
     /// The current state (eq. 1).
