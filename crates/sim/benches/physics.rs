@@ -13,9 +13,7 @@ fn corner() -> [f64; 6] {
 fn benches(c: &mut Criterion) {
     let mut env = AssemblyEnv::new(SimConfig::paper()).expect("paper preset is valid");
     env.reset_with_error(&corner());
-    c.bench_function("physics_step_in_contact", |b| {
-        b.iter(|| env.physics_step())
-    });
+    c.bench_function("physics_step_in_contact", |b| b.iter(|| env.physics_step()));
     let mut seed = 0;
     c.bench_function("reset", |b| {
         b.iter(|| {

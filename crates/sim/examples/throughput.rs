@@ -134,7 +134,10 @@ fn main() {
 
     let (r1, pen1, succ1, digest) = episodes(&config, envs, 1, eps);
     let (r2, pen2, _, digest2) = episodes(&config, envs, 2, eps);
-    assert_eq!(digest, digest2, "1 and 2 threads must give bit-identical trajectories");
+    assert_eq!(
+        digest, digest2,
+        "1 and 2 threads must give bit-identical trajectories"
+    );
     println!(
         "episodes ({envs} envs x {eps}): 1 thread {r1:.0} ctrl steps/s, 2 threads {r2:.0} ctrl steps/s ({:.2}x), success {:.0} %",
         r2 / r1,

@@ -54,7 +54,12 @@ impl ContactFilter {
     }
 
     /// (velocity, increase of velocity over the last step) of `h`'s material point at `p`, m/s.
-    fn point_motion(&self, bodies: &RigidBodySet, h: Option<RigidBodyHandle>, p: Vector) -> (Vector, Vector) {
+    fn point_motion(
+        &self,
+        bodies: &RigidBodySet,
+        h: Option<RigidBodyHandle>,
+        p: Vector,
+    ) -> (Vector, Vector) {
         let Some(b) = h.and_then(|h| bodies.get(h)) else {
             return (Vector::ZERO, Vector::ZERO);
         };

@@ -17,6 +17,8 @@ use crate::error::SimError;
 use crate::rng::SplitMix64;
 use pead_controller::Vec6;
 use rayon::prelude::*;
+use std::sync::Mutex;
+use std::time::Instant;
 
 /// A batch of environments sharing one configuration.
 pub struct VecSim {
@@ -24,6 +26,8 @@ pub struct VecSim {
     autoreset: Vec<AutoresetState>,
     /// Actions of each env's current episode; `None` after `reset_with_errors` (no seed).
     history: Vec<Option<Vec<Vec6>>>,
+    /// Wall time of each env's last step, s: the scheduling order of the next one.
+    step_cost_s: Vec<f64>,
     pool: rayon::ThreadPool,
 }
 
@@ -90,6 +94,7 @@ impl VecSim {
         Ok(Self {
             autoreset: vec![AutoresetState::default(); n],
             history: vec![Some(Vec::new()); n],
+            step_cost_s: vec![0.0; n],
             envs,
             pool,
         })
@@ -177,29 +182,70 @@ impl VecSim {
 
     fn step_all(&mut self, actions: &[Vec6], autoreset: bool) -> Result<Vec<StepResult>, SimError> {
         self.check_len("actions", actions.len())?;
-        let (envs, states, history) = (&mut self.envs, &mut self.autoreset, &mut self.history);
-        let results: Vec<Result<StepResult, SimError>> = self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(states.par_iter_mut())
-                .zip(history.par_iter_mut())
-                .zip(actions)
-                .map(|(((e, st), h), a)| {
-                    if autoreset && (st.pending || e.is_done()) {
-                        st.pending = false;
-                        *h = Some(Vec::new());
-                        return Ok(e.autoreset(st.next_seed()));
-                    }
-                    let r = e.step(a)?;
-                    st.pending = r.terminated || r.truncated;
-                    // The record `restore` replays (none after `reset_with_errors`).
-                    if let Some(h) = h {
-                        h.push(*a);
-                    }
-                    Ok(r)
-                })
-                .collect()
+        let n = self.envs.len();
+        // Longest predicted first (the last step's wall time), each worker taking the next env
+        // as it frees up: the batch waits at most for one short step at its tail, where a
+        // static split waits for whole envs (a wedged env costs 3x a free one). Which thread
+        // steps an env never changes its result.
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| self.step_cost_s[b].total_cmp(&self.step_cost_s[a]));
+        let mut items: Vec<Option<_>> = self
+            .envs
+            .iter_mut()
+            .zip(&mut self.autoreset)
+            .zip(&mut self.history)
+            .zip(actions)
+            .map(Some)
+            .collect();
+        let queue: Vec<_> = order
+            .iter()
+            .filter_map(|&i| items[i].take().map(|item| (i, item)))
+            .collect();
+        let queue = Mutex::new(queue.into_iter());
+        let per_worker = self.pool.broadcast(|_| {
+            let mut done = Vec::new();
+            loop {
+                let next = queue.lock().unwrap_or_else(|p| p.into_inner()).next();
+                let Some((i, (((e, st), h), a))) = next else {
+                    return done;
+                };
+                let t = Instant::now();
+                let r = Self::step_one(e, st, h, a, autoreset);
+                done.push((i, r, t.elapsed().as_secs_f64()));
+            }
         });
-        Self::name_failures(results)
+        let mut results: Vec<Option<Result<StepResult, SimError>>> = (0..n).map(|_| None).collect();
+        for (i, r, cost) in per_worker.into_iter().flatten() {
+            self.step_cost_s[i] = cost;
+            results[i] = Some(r);
+        }
+        Self::name_failures(
+            results
+                .into_iter()
+                .map(|r| r.expect("every env was stepped"))
+                .collect(),
+        )
+    }
+
+    fn step_one(
+        e: &mut AssemblyEnv,
+        st: &mut AutoresetState,
+        h: &mut Option<Vec<Vec6>>,
+        a: &Vec6,
+        autoreset: bool,
+    ) -> Result<StepResult, SimError> {
+        if autoreset && (st.pending || e.is_done()) {
+            st.pending = false;
+            *h = Some(Vec::new());
+            return Ok(e.autoreset(st.next_seed()));
+        }
+        let r = e.step(a)?;
+        st.pending = r.terminated || r.truncated;
+        // The record `restore` replays (none after `reset_with_errors`).
+        if let Some(h) = h {
+            h.push(*a);
+        }
+        Ok(r)
     }
 
     /// The state `restore` needs: per env, its autoreset bookkeeping and the actions of its

@@ -31,8 +31,14 @@ fn predicted_contacts_out_of_reach_stay_out_of_the_solver() {
     all.reset_with_error(&[0.0; 6]);
     all.physics_step();
     let (points, solver) = contact_counts(&all);
-    assert!(points >= 24, "the walls are in prediction range: {points} points");
-    assert_eq!(solver, points, "with the filter off every predicted point is solved");
+    assert!(
+        points >= 24,
+        "the walls are in prediction range: {points} points"
+    );
+    assert_eq!(
+        solver, points,
+        "with the filter off every predicted point is solved"
+    );
 
     let mut filtered = common::env(SimConfig::paper());
     filtered.reset_with_error(&[0.0; 6]);
@@ -51,7 +57,10 @@ fn predicted_contacts_out_of_reach_stay_out_of_the_solver() {
     common::move_to(&mut filtered, pose, 100);
     common::hold(&mut filtered, pose, 50);
     let (_, solver_pressed) = contact_counts(&filtered);
-    assert!(solver_pressed >= 3 * 2, "{solver_pressed} solver contacts on three walls");
+    assert!(
+        solver_pressed >= 3 * 2,
+        "{solver_pressed} solver contacts on three walls"
+    );
 }
 
 /// (success, peak |F| N, steps) of a fixed-K̂ episode from `error`.
@@ -83,6 +92,13 @@ fn preloaded_corner_episodes_end_the_same_with_and_without_the_filter() {
         assert!(na.abs_diff(nb) <= 1, "corner {corner}: {na} vs {nb} steps");
         (peak_a, peak_b) = (peak_a + fa, peak_b + fb);
     }
-    eprintln!("mean peak |F|: unfiltered {:.3} N, filtered {:.3} N", peak_a / 8.0, peak_b / 8.0);
-    assert!((peak_a - peak_b).abs() <= 0.03 * peak_a, "{peak_a} vs {peak_b}");
+    eprintln!(
+        "mean peak |F|: unfiltered {:.3} N, filtered {:.3} N",
+        peak_a / 8.0,
+        peak_b / 8.0
+    );
+    assert!(
+        (peak_a - peak_b).abs() <= 0.03 * peak_a,
+        "{peak_a} vs {peak_b}"
+    );
 }
