@@ -84,3 +84,70 @@ def test_unknown_preset_and_mapping_are_config_errors():
         PeadConfig.preset("nope")
     with pytest.raises(ConfigError, match="rank"):
         AssemblyEnv(action_mapping=np.ones((6, 2)))
+
+
+def test_stepping_before_the_first_reset_raises_reset_needed():
+    with pytest.raises(ResetNeeded, match="reset"):
+        AssemblyVecEnv(num_envs=2).step(np.zeros((2, 6), np.float32))
+    with pytest.raises(ResetNeeded):
+        AssemblyEnv().step(np.zeros(6, np.float32))
+
+
+@pytest.mark.parametrize("n", [0, -1, 1.5, True])
+def test_num_envs_below_one_or_not_an_integer_is_a_config_error(n):
+    with pytest.raises(ConfigError, match="num_envs"):
+        AssemblyVecEnv(num_envs=n)
+    with pytest.raises(ConfigError, match="num_envs"):
+        pead._native.VecSim(0, 1)
+
+
+def test_threads_beyond_the_cores_are_capped_with_a_warning():
+    import os
+
+    with pytest.warns(RuntimeWarning, match="capped"):
+        env = AssemblyVecEnv(num_envs=2, threads=10_000)
+    env.reset(seed=0)
+    env.step(np.zeros((2, 6), np.float32))
+    env.close()
+    with pytest.raises(ConfigError, match="threads"):
+        AssemblyVecEnv(num_envs=1, threads=0)
+    assert (os.cpu_count() or 1) < 10_000
+
+
+@pytest.mark.parametrize("seed", [-1, 2**64, 2**70, 1.5, True, "3"])
+def test_seeds_outside_the_u64_range_are_config_errors_naming_the_seed(seed):
+    with pytest.raises(ConfigError, match="seed"):
+        AssemblyVecEnv(num_envs=1).reset(seed=seed)
+    with pytest.raises(ConfigError, match="seed"):
+        AssemblyVecEnv(num_envs=2).reset(seed=[0, seed])
+    with pytest.raises(ConfigError, match="seed"):
+        AssemblyEnv().reset(seed=seed)
+    with pytest.raises(ConfigError, match=r"seed\[0\]"):
+        pead._native.VecSim(1, 1).reset([seed])
+
+
+def test_the_largest_seed_works_and_seed_plus_index_may_not_overflow():
+    AssemblyVecEnv(num_envs=1).reset(seed=2**64 - 1)
+    with pytest.raises(ConfigError, match=r"seed \+ 1"):
+        AssemblyVecEnv(num_envs=2).reset(seed=2**64 - 1)
+
+
+def test_penetration_beyond_the_accuracy_bound_warns_once_per_env():
+    import warnings
+
+    # Pre-loaded starts touch the walls at ~1 µm overlap: a 1 nm bound is exceeded at once.
+    env = AssemblyVecEnv(num_envs=2, config={"physics.penetration_bound_um": 1e-3})
+    env.reset(seed=0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for _ in range(5):
+            env.step(np.zeros((2, 6), np.float32))
+    msgs = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    assert sorted(m.split(":")[0] for m in msgs) == ["env 0", "env 1"], msgs
+    assert all("penetration_bound_um" in m for m in msgs)
+    quiet = AssemblyVecEnv(num_envs=2)
+    quiet.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        for _ in range(5):
+            quiet.step(np.zeros((2, 6), np.float32))

@@ -39,7 +39,7 @@ def _add_dataclass_args(p: argparse.ArgumentParser, cls: type) -> None:
 
 def _train(args: argparse.Namespace) -> int:
     from pead.agents import ddpg, ppo
-    from pead.agents.ddpg import TrainConfig
+    from pead.settings import TrainConfig
 
     if args.resume:
         # The run's own settings; only where and on what it continues may change.
@@ -75,7 +75,7 @@ def _eval(args: argparse.Namespace) -> int:
 
 def _demo(args: argparse.Namespace) -> int:
     from pead.agents import ddpg
-    from pead.agents.ddpg import TrainConfig
+    from pead.settings import TrainConfig
     from pead.evaluation import compare, summary_table
 
     tc = TrainConfig(mode="pead", episodes=args.episodes, extend_at=str(args.extend_at), out=args.out)
@@ -88,7 +88,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _overrides(pairs: list[str]) -> dict:
-    import tomllib
+    from pead import _toml as tomllib
 
     out = {}
     for pair in pairs:
@@ -144,7 +144,7 @@ def _add_engine_args(p: argparse.ArgumentParser) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from pead.agents.ddpg import TrainConfig
+    from pead.settings import TrainConfig
 
     parser = argparse.ArgumentParser(prog="pead", description="Simulate and train PEAD assembly policies.")
     sub = parser.add_subparsers(dest="cmd", required=True)
@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     tr.add_argument("--resume", metavar="DIR", default="",
                     help="continue the run in DIR from its last checkpoint with its saved settings")
     _add_dataclass_args(tr, TrainConfig)
-    demo = sub.add_parser("demo", help="a short PEAD-DDPG run on the paper task (about 20 s), then its evaluation")
+    demo = sub.add_parser("demo", help="a short PEAD-DDPG run on the paper task (about 25 s), then its evaluation")
     demo.add_argument("--out", default="runs/demo", help="run directory (default: runs/demo)")
     demo.add_argument("--episodes", type=int, default=80, help="episodes to train (default: 80)")
     demo.add_argument("--extend-at", type=int, default=40, help="extension episode (default: 40)")

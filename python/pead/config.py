@@ -75,6 +75,8 @@ class Physics:
     solver_contact_gap_mm: float = _d("physics.solver_contact_gap_mm")
     """Predicted contacts nearer than this always reach the solver, farther ones only if their
     approach closes them within a step, mm (≥ prediction_distance_mm: all)."""
+    penetration_bound_um: float = _d("physics.penetration_bound_um")
+    """Accuracy bound on peg/block overlap, µm: deeper warns (RuntimeWarning, once per env)."""
     allowed_linear_error_mm: float = _d("physics.allowed_linear_error_mm")
     """Penetration left uncorrected, mm."""
     coupling_linear_stiffness_n_per_m: float = _d("physics.coupling_linear_stiffness_n_per_m")

@@ -9,7 +9,8 @@ the env take reduced actions a_rd and apply a_rd · pinv(F) (eq. 15).
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+import warnings
+from typing import Any, Mapping, Sequence, cast
 
 import gymnasium
 import numpy as np
@@ -49,6 +50,18 @@ def resolve_mapping(mapping: str | np.ndarray | None) -> tuple[np.ndarray, np.nd
     return _native.action_mapping(f)
 
 
+def _check_count(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ConfigError(f"invalid config: {name} = {value!r}, must be an integer >= 1")
+    return int(value)
+
+
+def _check_seed(value: Any, name: str = "seed") -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value < 2**64:
+        raise ConfigError(f"invalid config: {name} = {value!r}: seeds must be integers in [0, 2**64)")
+    return int(value)
+
+
 def _as_actions(actions: Any, n: int, dim: int) -> np.ndarray:
     a = np.asarray(actions)
     if a.dtype.kind != "f":
@@ -74,9 +87,12 @@ class AssemblyVecEnv(VectorEnv):
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"invalid config: render_mode `{render_mode}` (use 'rgb_array')")
+        num_envs, threads = _check_count("num_envs", num_envs), _check_count("threads", threads)
         self.config = resolve_config(preset, config)
         self._mapping = resolve_mapping(action_mapping)
+        # More threads than cores are capped, with a RuntimeWarning (pead._native).
         self._sim = _native.VecSim(num_envs, threads, "paper", self.config.to_dict())
+        self._penetration_warned = np.zeros(num_envs, dtype=bool)
         self.num_envs = num_envs
         self.render_mode = render_mode
         c = self.config.compliance
@@ -91,14 +107,20 @@ class AssemblyVecEnv(VectorEnv):
     def reset(
         self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Resets every env; an int ``seed`` gives env i the seed ``seed + i``."""
-        super().reset(seed=seed if isinstance(seed, int) or seed is None else None)
+        """Resets every env; an int ``seed`` gives env i the seed ``seed + i``. Seeds are integers
+        in [0, 2**64); others raise ``ConfigError``."""
         if seed is None:
+            super().reset(seed=None)
             seeds = [int(s) for s in self.np_random.integers(0, 2**63 - 1, self.num_envs)]
-        elif isinstance(seed, int):
-            seeds = [seed + i for i in range(self.num_envs)]
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            _check_seed(seed)
+            seeds = [_check_seed(int(seed) + i, f"seed + {i}") for i in range(self.num_envs)]
+            super().reset(seed=int(seed))
         else:
-            seeds = [int(s) for s in seed]
+            if not isinstance(seed, (list, tuple, np.ndarray)):
+                _check_seed(seed)  # neither an int nor a sequence of them: raises
+            seeds = [_check_seed(s, f"seed[{i}]") for i, s in enumerate(cast(Sequence[Any], seed))]
+            super().reset(seed=None)
         self._obs = self._sim.reset(seeds)
         return self._obs.astype(np.float32), {}
 
@@ -123,7 +145,16 @@ class AssemblyVecEnv(VectorEnv):
             a = a.astype(np.float64) @ self._mapping[1]
         out = self._sim.step(a, autoreset=autoreset)
         self._obs = out[0]
+        self._warn_penetration(out[4]["max_penetration_um"])
         return out
+
+    def _warn_penetration(self, pen_um: np.ndarray) -> None:
+        bound = self.config.physics.penetration_bound_um
+        for i in np.flatnonzero((pen_um > bound) & ~self._penetration_warned):
+            self._penetration_warned[i] = True
+            warnings.warn(f"env {i}: pegs penetrated the block by {pen_um[i]:.1f} µm, more than "
+                          f"physics.penetration_bound_um = {bound:g}: the step or solver settings are "
+                          "too coarse for this accuracy", RuntimeWarning, stacklevel=4)
 
     def snapshot(self) -> list[dict[str, Any]]:
         """Per env its seeds and the actions of its current episode: plain values and arrays
@@ -174,6 +205,8 @@ class AssemblyEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Starts an episode; without ``seed`` the next seed comes from ``np_random``."""
+        if seed is not None:
+            _check_seed(seed)
         super().reset(seed=seed)
         s = seed if seed is not None else int(self.np_random.integers(0, 2**63 - 1))
         obs, _ = self._vec.reset(seed=[s])

@@ -121,7 +121,7 @@ def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100,
 
     from pead.viz import plot_episode
 
-    from pead.agents.ddpg import TrainConfig
+    from pead.settings import TrainConfig
 
     run_dir = Path(run_dir)
     tc = TrainConfig(**json.loads((run_dir / "config.json").read_text())["train"])

@@ -56,7 +56,7 @@ def run_metrics(reward: np.ndarray) -> dict[str, float]:
 def group_key(s: dict[str, Any]) -> tuple[str, str, str, str]:
     """(algo, stages label, extension point or "", task) of a run summary; the task is the
     preset, plus "+overrides" for a run with env overrides."""
-    from pead.agents.ddpg import TrainConfig
+    from pead.settings import TrainConfig
 
     tc = TrainConfig(**{k: v for k, v in s["train"].items() if k != "out"})
     plan, _ = tc.plan()
@@ -67,7 +67,7 @@ def group_key(s: dict[str, Any]) -> tuple[str, str, str, str]:
 
 def _task_config(task: str) -> tuple[str, Any]:
     """(preset, PeadConfig) of a task label."""
-    from pead.agents.ddpg import TrainConfig
+    from pead.settings import TrainConfig
 
     preset, _, env = task.partition("+")
     return preset, TrainConfig(preset=preset, env=env).env_config()

@@ -25,13 +25,14 @@ import hashlib
 import itertools
 import json
 import os
-import tomllib
 import traceback
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Iterable
 
-from pead.agents.ddpg import DDPGConfig, TrainConfig
+from pead import _toml as tomllib
+from pead.agents.ddpg import DDPGConfig
+from pead.settings import TrainConfig
 from pead.agents.ppo import PPOConfig
 from pead.errors import ConfigError
 

@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMet
 use pead_controller::ActionMapping;
 use pead_sim::{CONFIG_KEYS, ConfigValue, EnvSnapshot, SimConfig, SimError, StepResult, VecSim};
 use pyo3::create_exception;
-use pyo3::exceptions::PyException;
+use pyo3::exceptions::{PyException, PyRuntimeWarning};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -67,7 +67,7 @@ impl From<Error> for PyErr {
         match root {
             SimError::Config(_) | SimError::Mapping(_) => ConfigError::new_err(msg),
             SimError::NonFiniteAction { .. } | SimError::Shape { .. } => ActionError::new_err(msg),
-            SimError::EpisodeOver => ResetNeeded::new_err(msg),
+            SimError::EpisodeOver | SimError::NotReset => ResetNeeded::new_err(msg),
             SimError::Diverged { .. } | SimError::ReplayMismatch { .. } => {
                 SimulationError::new_err(msg)
             }
@@ -176,6 +176,18 @@ fn mapping_arrays<'py>(py: Python<'py>, map: &ActionMapping) -> MappingArrays<'p
     (to(map.f()), to(map.extension()))
 }
 
+/// A seed as u64, or a `ConfigError` naming it (bools, negatives, ≥ 2**64 and non-integers).
+fn seed_from(i: usize, s: &Bound<'_, PyAny>) -> PyResult<u64> {
+    let ok = !s.is_instance_of::<pyo3::types::PyBool>();
+    ok.then(|| s.extract::<u64>().ok())
+        .flatten()
+        .ok_or_else(|| {
+            ConfigError::new_err(format!(
+                "invalid config: seed[{i}] = {s}: seeds must be integers in [0, 2**64)"
+            ))
+        })
+}
+
 /// Copies a (n, 6) float32 or float64 array into owned rows.
 fn actions_from(a: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[f64; 6]>> {
     let arr: PyReadonlyArray2<'_, f64> = if let Ok(x) = a.extract::<PyReadonlyArray2<'_, f64>>() {
@@ -269,6 +281,12 @@ impl PyVecSim {
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let config = build_config(preset, overrides)?;
+        let cap = pead_sim::vec::max_threads();
+        if threads > cap {
+            let msg = format!("threads={threads} capped at the machine's {cap} cores");
+            let msg = std::ffi::CString::new(msg).expect("no NUL in the message");
+            PyErr::warn(py, &py.get_type::<PyRuntimeWarning>(), &msg, 1)?;
+        }
         let sim = py
             .detach(|| VecSim::new(config, num_envs, threads))
             .map_err(Error)?;
@@ -284,12 +302,18 @@ impl PyVecSim {
             .ok_or_else(|| ClosedError::new_err("closed"))
     }
 
-    /// Resets env i with `seeds[i]`; returns the (n, 12) first observations.
+    /// Resets env i with `seeds[i]` (integers in [0, 2**64)); returns the (n, 12) first
+    /// observations.
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seeds: Vec<u64>,
+        seeds: Vec<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let seeds = seeds
+            .iter()
+            .enumerate()
+            .map(|(i, s)| seed_from(i, s))
+            .collect::<PyResult<Vec<u64>>>()?;
         let sim = self.sim()?;
         let obs = py.detach(|| sim.reset(&seeds)).map_err(Error)?;
         Ok(Array2::from_shape_fn((obs.len(), 12), |(i, j)| obs[i][j]).into_pyarray(py))

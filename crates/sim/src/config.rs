@@ -77,6 +77,10 @@ pub struct PhysicsConfig {
     /// step (`contact_filter`); detection still reaches `prediction_distance_mm`. A value
     /// ≥ `prediction_distance_mm` sends every predicted contact to the solver.
     pub solver_contact_gap_mm: f64,
+    /// Accuracy bound on the peg/block overlap, µm: deeper means the step or solver settings
+    /// are too coarse, and the Python envs warn (a `RuntimeWarning`, once per env). Every
+    /// physics test holds the default.
+    pub penetration_bound_um: f64,
     /// Penetration the solver leaves uncorrected, mm.
     pub allowed_linear_error_mm: f64,
     /// Robot + sensor translational stiffness (per axis), N/m.
@@ -102,6 +106,7 @@ impl Default for PhysicsConfig {
             prediction_distance_mm: 0.05,
             soft_ccd_mm: 0.0,
             solver_contact_gap_mm: 0.005,
+            penetration_bound_um: 10.0,
             allowed_linear_error_mm: 0.001,
             coupling_linear_stiffness_n_per_m: 1e5,
             coupling_angular_stiffness_nm_per_rad: 400.0,
@@ -278,6 +283,7 @@ impl SimConfig {
         non_negative("physics.allowed_linear_error_mm", p.allowed_linear_error_mm)?;
         non_negative("physics.soft_ccd_mm", p.soft_ccd_mm)?;
         non_negative("physics.solver_contact_gap_mm", p.solver_contact_gap_mm)?;
+        positive("physics.penetration_bound_um", p.penetration_bound_um)?;
         positive(
             "physics.coupling_linear_stiffness_n_per_m",
             p.coupling_linear_stiffness_n_per_m,

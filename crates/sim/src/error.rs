@@ -32,6 +32,9 @@ pub enum SimError {
     /// `step` was called after the episode terminated or truncated.
     #[error("the episode has ended: call reset() before step()")]
     EpisodeOver,
+    /// A batch was stepped before its first reset.
+    #[error("the environments were never reset: call reset() before step()")]
+    NotReset,
     /// The physics produced a non-finite state (should never happen: it is a bug to report).
     #[error("simulation diverged at step {step}: {what}")]
     Diverged {

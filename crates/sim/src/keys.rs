@@ -129,6 +129,7 @@ config_keys! {
     "physics.prediction_distance_mm" => physics.prediction_distance_mm: number as w_num,
     "physics.soft_ccd_mm" => physics.soft_ccd_mm: number as w_num,
     "physics.solver_contact_gap_mm" => physics.solver_contact_gap_mm: number as w_num,
+    "physics.penetration_bound_um" => physics.penetration_bound_um: number as w_num,
     "physics.allowed_linear_error_mm" => physics.allowed_linear_error_mm: number as w_num,
     "physics.coupling_linear_stiffness_n_per_m" => physics.coupling_linear_stiffness_n_per_m: number as w_num,
     "physics.coupling_angular_stiffness_nm_per_rad" => physics.coupling_angular_stiffness_nm_per_rad: number as w_num,

@@ -15,10 +15,15 @@ use crate::config::SimConfig;
 use crate::env::{AssemblyEnv, Observation, StepResult};
 use crate::error::SimError;
 use crate::rng::SplitMix64;
-use pead_controller::Vec6;
+use pead_controller::{ConfigError, Vec6};
 use rayon::prelude::*;
 use std::sync::Mutex;
 use std::time::Instant;
+
+/// The most worker threads a `VecSim` starts: the machine's available parallelism.
+pub fn max_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
 
 /// A batch of environments sharing one configuration.
 pub struct VecSim {
@@ -28,6 +33,8 @@ pub struct VecSim {
     history: Vec<Option<Vec<Vec6>>>,
     /// Wall time of each env's last step, s: the scheduling order of the next one.
     step_cost_s: Vec<f64>,
+    /// Whether any reset (or restore) has happened: stepping before one is an error.
+    started: bool,
     pool: rayon::ThreadPool,
 }
 
@@ -70,17 +77,20 @@ pub struct EnvSnapshot {
 }
 
 impl VecSim {
-    /// Builds `num_envs` environments and a pool of `threads` worker threads (≥ 1).
+    /// Builds `num_envs` (≥ 1) environments and a pool of `threads` (≥ 1) worker threads,
+    /// capped at [`max_threads`]: more threads than cores only add switching.
     pub fn new(config: SimConfig, num_envs: usize, threads: usize) -> Result<Self, SimError> {
-        if num_envs == 0 {
-            return Err(SimError::Shape {
-                what: "num_envs",
-                expected: 1,
-                got: 0,
-            });
+        for (field, n) in [("num_envs", num_envs), ("threads", threads)] {
+            if n == 0 {
+                return Err(ConfigError::NotPositive {
+                    field: field.into(),
+                    value: 0.0,
+                }
+                .into());
+            }
         }
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads.max(1))
+            .num_threads(threads.min(max_threads()))
             .build()
             .map_err(|e| SimError::ThreadPool(e.to_string()))?;
         config.validate()?;
@@ -95,6 +105,7 @@ impl VecSim {
             autoreset: vec![AutoresetState::default(); n],
             history: vec![Some(Vec::new()); n],
             step_cost_s: vec![0.0; n],
+            started: false,
             envs,
             pool,
         })
@@ -125,6 +136,7 @@ impl VecSim {
             };
         }
         self.history.iter_mut().for_each(|h| *h = Some(Vec::new()));
+        self.started = true;
         let envs = &mut self.envs;
         Ok(self.pool.install(|| {
             envs.par_iter_mut()
@@ -149,6 +161,7 @@ impl VecSim {
         }
         self.history.iter_mut().for_each(|h| *h = None);
         self.autoreset.iter_mut().for_each(|a| a.pending = false);
+        self.started = true;
         let envs = &mut self.envs;
         Ok(self.pool.install(|| {
             envs.par_iter_mut()
@@ -158,7 +171,7 @@ impl VecSim {
         }))
     }
 
-    /// Resets only env `i`.
+    /// Resets only env `i` (the batch still needs one full `reset` before stepping).
     pub fn reset_one(&mut self, i: usize, seed: u64) -> Result<Observation, SimError> {
         self.check_index(i)?;
         self.autoreset[i] = AutoresetState {
@@ -181,6 +194,9 @@ impl VecSim {
     }
 
     fn step_all(&mut self, actions: &[Vec6], autoreset: bool) -> Result<Vec<StepResult>, SimError> {
+        if !self.started {
+            return Err(SimError::NotReset);
+        }
         self.check_len("actions", actions.len())?;
         let n = self.envs.len();
         // Longest predicted first (the last step's wall time), each worker taking the next env
@@ -283,6 +299,7 @@ impl VecSim {
                 .collect()
         });
         let obs = Self::name_failures(results)?;
+        self.started = true;
         for ((st, h), s) in self
             .autoreset
             .iter_mut()

@@ -172,7 +172,7 @@ def train(tc, cfg: PPOConfig | None = None, resume: bool = False) -> list[dict]:
     episode rows. Checkpoints fall on memory boundaries (after an update), so a resumed run
     needs no half-filled memory and continues bit-identically."""
     from pead import training
-    from pead.agents.ddpg import OBS_SCALE
+    from pead.settings import OBS_SCALE
     from pead.logging_utils import plot_rewards
 
     cfg = cfg or PPOConfig()
