@@ -7,3 +7,4 @@ cargo test --release --all-targets --locked
 bash scripts/check_cpu_levels.sh
 bash scripts/setup.sh
 .venv/bin/python -m pytest -q tests
+bash scripts/check_pythons.sh

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs pead as a user would, on every CPython 3.10-3.13 on this machine: `pip install .` from
+# the source tree (PEP 517 through maturin, no `maturin develop`) into a fresh venv, the wheel that
+# pip builds the same way into fresh venvs of the other interpreters, then scripts/smoke.py in
+# each. Also checks that `maturin sdist` builds. torch is left out of these venvs (a 5 GB install
+# each): the env layer must work without it. Needs .venv (scripts/setup.sh) for pip and maturin.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+deps=(numpy gymnasium matplotlib tqdm)
+
+.venv/bin/maturin sdist -o "$work/sdist" >/dev/null 2>&1
+ls "$work"/sdist/pead-*.tar.gz >/dev/null
+echo "sdist: $(basename "$work"/sdist/pead-*.tar.gz)"
+
+pythons=()
+for v in 3.10 3.11 3.12 3.13; do
+    # pyenv's versions first: its shims on PATH fail for versions not selected globally.
+    py=$(ls -d "$HOME"/.pyenv/versions/"$v".*/bin/python3 2>/dev/null | tail -1 || true)
+    if [ -z "$py" ] && command -v "python$v" >/dev/null && "python$v" -c pass 2>/dev/null; then
+        py=$(command -v "python$v")
+    fi
+    if [ -n "$py" ]; then pythons+=("$py"); fi
+done
+[ ${#pythons[@]} -gt 0 ] || { echo "no CPython 3.10-3.13 found" >&2; exit 1; }
+
+wheel=""
+for py in "${pythons[@]}"; do
+    v=$("$py" -c 'import sys; print("%d.%d" % sys.version_info[:2])')
+    venv="$work/venv-$v"
+    "$py" -m venv "$venv"
+    "$venv/bin/pip" install -q --upgrade pip
+    extra=(); [ "$v" = 3.10 ] && extra=(tomli)
+    "$venv/bin/pip" install -q "${deps[@]}" "${extra[@]}"
+    if [ -z "$wheel" ]; then
+        # The first interpreter installs from source, exactly `pip install .`, minus torch.
+        "$venv/bin/pip" install -q --no-deps .
+        "$venv/bin/pip" wheel -q --no-deps . -w "$work/wheel"
+        wheel=$(ls "$work"/wheel/pead-*.whl)
+    else
+        "$venv/bin/pip" install -q --no-deps "$wheel"
+    fi
+    "$venv/bin/python" scripts/smoke.py
+done
