@@ -6,5 +6,5 @@ cd "$(dirname "$0")/.."
 cargo test --release --all-targets --locked
 bash scripts/check_cpu_levels.sh
 bash scripts/setup.sh
-.venv/bin/python -m pytest -q tests
 bash scripts/check_pythons.sh
+.venv/bin/python -m pytest -q tests
