@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Runs every test from a fresh clone: Rust unit and physics tests, then the Python package
-# (built into .venv with maturin) and pytest. Installs what it needs itself.
+# Runs every test from a fresh clone: Rust unit, physics and property tests, the x86-64-v3
+# bit-identity check, then the Python package (built into .venv with maturin), `pip install .`
+# and a smoke test on every CPython 3.10-3.13 here, and pytest (hypothesis included). Installs
+# what it needs itself.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --all-targets --locked
