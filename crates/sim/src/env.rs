@@ -18,8 +18,8 @@ use crate::rng::SplitMix64;
 use crate::scene::{self, M_PER_MM, SceneInfo};
 use crate::sensor;
 use pead_controller::{
-    EpisodeStats, Outcome, Vec6, clamp_action, compliance_correction, compliance_gains,
-    dense_reward, judge_step, planner_output, sparse_reward,
+    EpisodeStats, Outcome, Vec6, compliance_step, dense_reward, judge_step, planner_output,
+    sparse_reward,
 };
 use rapier3d_f64::prelude::*;
 
@@ -214,9 +214,7 @@ impl AssemblyEnv {
             return Err(SimError::NonFiniteAction { index, value });
         }
         let c = &self.config.compliance;
-        let a = clamp_action(action, c.action_lb, c.action_ub);
-        let gains = compliance_gains(&c.k_hat, &a);
-        let pc = compliance_correction(&gains, &c.direction, &self.wrench, &c.f_ref);
+        let pc = compliance_step(c, action, &self.wrench);
         let pp = planner_output(&self.config.planner);
 
         let prev = self.cmd;
