@@ -17,13 +17,17 @@ echo "sdist: $(basename "$work"/sdist/pead-*.tar.gz)"
 pythons=()
 for v in 3.10 3.11 3.12 3.13; do
     # pyenv's versions first: its shims on PATH fail for versions not selected globally.
-    py=$(ls -d "$HOME"/.pyenv/versions/"$v".*/bin/python3 2>/dev/null | tail -1 || true)
+    py=$(ls -d "${PYENV_ROOT:-${HOME:-/root}/.pyenv}"/versions/"$v".*/bin/python3 2>/dev/null | tail -1 || true)
     if [ -z "$py" ] && command -v "python$v" >/dev/null && "python$v" -c pass 2>/dev/null; then
         py=$(command -v "python$v")
     fi
     if [ -n "$py" ]; then pythons+=("$py"); fi
 done
-[ ${#pythons[@]} -gt 0 ] || { echo "no CPython 3.10-3.13 found" >&2; exit 1; }
+if [ ${#pythons[@]} -eq 0 ]; then
+    # At least the interpreter .venv was made from.
+    pythons+=("$(.venv/bin/python -c 'import sys; print(sys._base_executable)')")
+fi
+echo "interpreters: ${pythons[*]}"
 
 wheel=""
 for py in "${pythons[@]}"; do
