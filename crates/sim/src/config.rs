@@ -73,8 +73,9 @@ pub struct PhysicsConfig {
     /// Off by default: 0.2 mm made the worst corner penetrate 39 µm instead of 9 µm.
     pub soft_ccd_mm: f64,
     /// Gap below which a predicted contact always enters the solver, mm. A farther one enters
-    /// only if the bodies' approach speed, with a safety factor of two, closes it within one
-    /// step (`contact_filter`); detection still reaches `prediction_distance_mm`. A value
+    /// only if the bodies' approach speed, extrapolated one step by the last velocity change and
+    /// doubled, closes it within one step (`contact_filter`); detection still reaches
+    /// `prediction_distance_mm`. A value
     /// ≥ `prediction_distance_mm` sends every predicted contact to the solver.
     pub solver_contact_gap_mm: f64,
     /// Accuracy bound on the peg/block overlap, µm: deeper means the step or solver settings

@@ -198,25 +198,20 @@ impl VecSim {
             return Err(SimError::NotReset);
         }
         self.check_len("actions", actions.len())?;
-        let n = self.envs.len();
         // Longest predicted first (the last step's wall time), each worker taking the next env
         // as it frees up: the batch waits at most for one short step at its tail, where a
         // static split waits for whole envs (a wedged env costs 3x a free one). Which thread
         // steps an env never changes its result.
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| self.step_cost_s[b].total_cmp(&self.step_cost_s[a]));
-        let mut items: Vec<Option<_>> = self
+        let costs = &self.step_cost_s;
+        let mut queue: Vec<_> = self
             .envs
             .iter_mut()
             .zip(&mut self.autoreset)
             .zip(&mut self.history)
             .zip(actions)
-            .map(Some)
+            .enumerate()
             .collect();
-        let queue: Vec<_> = order
-            .iter()
-            .filter_map(|&i| items[i].take().map(|item| (i, item)))
-            .collect();
+        queue.sort_by(|(a, _), (b, _)| costs[*b].total_cmp(&costs[*a]));
         let queue = Mutex::new(queue.into_iter());
         let per_worker = self.pool.broadcast(|_| {
             let mut done = Vec::new();
@@ -230,17 +225,17 @@ impl VecSim {
                 done.push((i, r, t.elapsed().as_secs_f64()));
             }
         });
-        let mut results: Vec<Option<Result<StepResult, SimError>>> = (0..n).map(|_| None).collect();
-        for (i, r, cost) in per_worker.into_iter().flatten() {
-            self.step_cost_s[i] = cost;
-            results[i] = Some(r);
-        }
-        Self::name_failures(
-            results
-                .into_iter()
-                .map(|r| r.expect("every env was stepped"))
-                .collect(),
-        )
+        drop(queue);
+        let mut done: Vec<_> = per_worker.into_iter().flatten().collect();
+        done.sort_by_key(|(i, ..)| *i);
+        let results = done
+            .into_iter()
+            .map(|(i, r, cost)| {
+                self.step_cost_s[i] = cost;
+                r
+            })
+            .collect();
+        Self::name_failures(results)
     }
 
     fn step_one(
