@@ -3,7 +3,7 @@ wall-clock of one default PEAD-DDPG run (300 episodes, extension at 150, 4 envs)
 one JSON line: ``ddpg_updates_per_s``, ``ddpg_updates_per_s_busy``, ``pead_ddpg_run_s``,
 ``pead_ddpg_opt_s``. Torch runs with the training default, ``TrainConfig.torch_threads``.
 
-    .venv/bin/python benches/train_ddpg.py [--episodes 300]
+    .venv/bin/python benches/train_ddpg.py [--episodes 300] [--torch-threads N] [--updates-only]
 """
 
 from __future__ import annotations
@@ -49,12 +49,19 @@ def busy_updates_per_s() -> float:
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--episodes", type=int, default=300)
+    p.add_argument("--torch-threads", type=int, default=TrainConfig().torch_threads,
+                   help="torch threads (default: the training default)")
+    p.add_argument("--updates-only", action="store_true", help="skip the PEAD-DDPG run")
     args = p.parse_args()
-    torch.set_num_threads(TrainConfig().torch_threads)
+    torch.set_num_threads(args.torch_threads)
     ups = updates_per_s()
     busy = busy_updates_per_s()
     print(f"DDPG updates (batch 64, 32-unit nets, CPU, {torch.get_num_threads()} torch thread(s)): "
           f"{ups:.0f}/s quiet, {busy:.0f}/s with one core busy ({busy / ups:.2f}x)")
+    if args.updates_only:
+        print(json.dumps({"ddpg_updates_per_s": round(ups, 1), "ddpg_updates_per_s_busy": round(busy, 1),
+                          "torch_threads": args.torch_threads}))
+        return
     with tempfile.TemporaryDirectory() as d:
         t = time.perf_counter()
         rows = train(TrainConfig(mode="pead", episodes=args.episodes, extend_at=str(args.episodes // 2), out=d))
