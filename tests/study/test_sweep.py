@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pead.errors import ConfigError
-from pead.study.report import aggregate, claims, report, run_metrics
+from pead.study.report import aggregate, claims, paired, report, run_metrics, verdict, welch
 from pead.study.records import GroupKey, Task
 from pead.study.sweep import expand, load_spec, sweep
 
@@ -113,10 +113,11 @@ def test_run_metrics_final_reward_and_data_efficiency():
 def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     slow = np.concatenate([np.linspace(0, 12, 200), np.full(100, 12.0)])
     fast = np.concatenate([np.linspace(0, 10, 40), np.full(260, 10.0)])
+    both = np.concatenate([np.linspace(0, 12, 40), np.full(260, 12.0)])  # 3-D's speed, 6-D's reward
     for s in range(3):
         _fake_run(tmp_path, f"d3-{s}", "ddpg", "3d", s, fast + 0.1 * s, opt_s=5.0)
         _fake_run(tmp_path, f"d6-{s}", "ddpg", "6d", s, slow + 0.1 * s, opt_s=5.0)
-        _fake_run(tmp_path, f"dp-{s}", "ddpg", "pead", s, np.maximum(fast, slow) + 0.1 * s, peak_f=8.0, opt_s=4.0)
+        _fake_run(tmp_path, f"dp-{s}", "ddpg", "pead", s, both + 0.1 * s, peak_f=8.0, opt_s=4.0)
     groups = aggregate(tmp_path)
     paper = Task("paper")
     assert set(groups) == {GroupKey("ddpg", "3d", "", paper), GroupKey("ddpg", "6d", "", paper),
@@ -125,12 +126,34 @@ def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     assert g6["seeds"] == 3 and g6["metrics"]["final_reward"][0] == pytest.approx(12.1)
     assert g6["metrics"]["final_reward"][1] == pytest.approx(0.1)
     assert g6["test"]["episodes"] == 30
-    verdict = {c["claim"].split(": ", 1)[1]: c["verdict"] for c in claims(groups, {paper: {"peak_force_n": 10.0, "peak_moment_nm": 0.3}})}
-    assert verdict["3-D converges faster than 6-D"] == "holds"
-    assert verdict["6-D reaches a higher final reward than 3-D"] == "holds"
-    assert verdict["PEAD reaches the 6-D final reward"] == "tie (within noise)"
-    assert verdict["PEAD costs no more optimisation time than 6-D"] == "holds"
-    assert verdict["trained policy has lower forces than fixed K̂"] == "holds"
+    # Fixed K̂ per test-seed block: 10 N, so PEAD's 8 N is lower on every seed; moments equal.
+    fixed = {paper: {10_000 + 10 * s: {"peak_force_n": 10.0 + 0.01 * s, "peak_moment_nm": 0.3} for s in range(3)}}
+    verdicts = {c["claim"].split(": ", 1)[1]: c["verdict"] for c in claims(groups, fixed)}
+    assert verdicts["3-D converges faster than 6-D"] == "holds"
+    assert verdicts["6-D reaches a higher final reward than 3-D"] == "holds"
+    assert verdicts["PEAD converges faster than 6-D"] == "holds"
+    assert verdicts["PEAD reaches a higher final reward than 6-D"] == "tie (within noise)"
+    assert verdicts["PEAD reaches a higher final reward than 3-D"] == "holds"
+    assert verdicts["PEAD costs less optimisation time than 6-D (Table I)"] == "holds"
+    assert verdicts["the trained policy has a lower peak |F| than fixed K̂"] == "holds"
+    assert verdicts["the trained policy has a lower peak |M| than fixed K̂"] == "tie (within noise)"
+    # Both succeed at the corner: no difference, so the robustness claim cannot hold.
+    assert verdicts["succeeds at the negative corner error, where fixed K̂ fails (Fig. 8)"] == "tie (within noise)"
+
+
+def test_verdict_is_two_standard_errors_in_the_claimed_direction():
+    assert verdict(0.21, 0.1) == "holds"
+    assert verdict(0.19, 0.1) == "tie (within noise)"
+    assert verdict(-0.21, 0.1) == "does not hold"
+    assert verdict(float("nan"), 0.1) == "n/a"
+
+
+def test_a_three_percent_force_drop_within_seed_noise_is_a_tie_not_holds():
+    # 0.1's report called any drop "holds"; a 3 % drop that flips sign between seeds is noise.
+    trained, fixed = [11.0, 11.6, 10.9, 11.5, 10.7], [11.46] * 5
+    d, se = paired(trained, fixed)
+    assert d < 0 and verdict(-d, se) == "tie (within noise)"
+    assert welch([1.0, 1.1, 0.9], [0.0, 0.1, -0.1]) == pytest.approx((1.0, np.sqrt(2 * 0.01 / 3)))
 
 
 def _run_tiny(tmp_path, engine, algos='["ddpg", "ppo"]', **kw):

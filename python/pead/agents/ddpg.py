@@ -18,7 +18,7 @@ from pead.learn import extend as pead_extend
 from pead.learn import run as training
 from pead.learn.buffers import Batch, ReplayBuffer
 from pead.learn.logs import plot_rewards
-from pead.learn.settings import OBS_SCALE, TrainConfig
+from pead.learn.settings import OBS_SCALE, TrainConfig, train_env_seeds
 
 # OBS_SCALE and TrainConfig stay importable from here, their old home (deprecated).
 __all__ = ["OBS_SCALE", "DDPGAgent", "DDPGConfig", "TrainConfig", "train"]
@@ -156,7 +156,7 @@ def train(tc: TrainConfig, cfg: DDPGConfig | None = None, resume: bool = False) 
         training.set_rng_state(agent.rng, st["rng"]["noise"])
         obs, ep_ret, opt_time, ext_time, stage_start = training.restore_loop(st, env)
     else:
-        obs = env.reset(seed=tc.seed)[0]
+        obs = env.reset(seed=train_env_seeds(tc.seed, tc.num_envs))[0]
         ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
 
     def snapshot() -> dict:

@@ -20,7 +20,7 @@ from pead.agents.nets import ObsScale
 from pead.learn import extend as pead_extend
 from pead.learn import run as training
 from pead.learn.logs import plot_rewards
-from pead.learn.settings import TrainConfig
+from pead.learn.settings import TrainConfig, train_env_seeds
 
 
 @dataclass
@@ -188,7 +188,7 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
         training.set_rng_state(rng, st["rng"]["minibatch"])
         obs, ep_ret, opt_time, ext_time, stage_start = training.restore_loop(st, env)
     else:
-        obs = env.reset(seed=tc.seed)[0]
+        obs = env.reset(seed=train_env_seeds(tc.seed, tc.num_envs))[0]
         ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
     n, T = tc.num_envs, cfg.rollout_steps
     while run.episodes < tc.episodes:

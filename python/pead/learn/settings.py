@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pead.config import PeadConfig, parse_overrides
+from pead.errors import ConfigError
 from pead.learn.stages import PlateauRule, StagePlan
 
 
@@ -14,6 +15,31 @@ from pead.learn.stages import PlateauRule, StagePlan
 #: travel, rotations over 10 mrad, forces over 10 N, moments over 1 N·m. The networks divide by
 #: it themselves (``pead.agents.nets.ObsScale``), so everything else handles raw observations.
 OBS_SCALE = np.array([1, 1, 30, 0.01, 0.01, 0.01, 10, 10, 10, 1, 1, 1], np.float32)
+
+#: Held-out test seeds start here: run seed s tests on ``TEST_SEED_BASE + episodes·s + i``.
+TEST_SEED_BASE = 10_000
+#: Training env seeds live in [2**32, 2**33), far above every test seed. Each env's later
+#: episodes get seeds hashed from its reset seed (``crates/sim/src/vec.rs``), so distinct reset
+#: seeds give distinct streams.
+TRAIN_SEED_BASE = 2**32
+#: Room per run seed: up to this many envs per run, and 2**16 run seeds.
+TRAIN_SEED_STRIDE = 2**16
+
+
+def train_env_seeds(seed: int, num_envs: int) -> list[int]:
+    """Reset seeds of a training run's envs: ``TRAIN_SEED_BASE + seed·TRAIN_SEED_STRIDE + i``.
+    Runs with different seeds share no env seed (0.1 used ``seed + i``, so run seed s and s+1
+    shared three of four streams), and none is a held-out test seed."""
+    if not 0 <= seed < TRAIN_SEED_STRIDE:
+        raise ConfigError(f"invalid config: seed = {seed}: must be in [0, {TRAIN_SEED_STRIDE})")
+    if not 0 < num_envs <= TRAIN_SEED_STRIDE:
+        raise ConfigError(f"invalid config: num_envs = {num_envs}: must be in [1, {TRAIN_SEED_STRIDE}]")
+    return [TRAIN_SEED_BASE + seed * TRAIN_SEED_STRIDE + i for i in range(num_envs)]
+
+
+def held_out_seed(seed: int, episodes: int) -> int:
+    """First held-out test seed of run seed ``seed`` testing ``episodes`` episodes."""
+    return TEST_SEED_BASE + episodes * seed
 
 
 @dataclass

@@ -18,7 +18,7 @@ from pead.agents.ppo import PPOAgent, PPOConfig
 from pead.config import PeadConfig
 from pead.envs import AssemblyVecEnv
 from pead.learn.checkpoint import load_checkpoint
-from pead.learn.settings import TrainConfig
+from pead.learn.settings import TEST_SEED_BASE, TrainConfig
 from pead.viz import plot_episode, record_rerun, record_video
 
 #: obs (n, 12) → 6-D correction factors (n, 6).
@@ -34,7 +34,7 @@ def fixed_k_hat(obs: np.ndarray) -> np.ndarray:
     return np.zeros((len(obs), 6))
 
 
-def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, seed: int = 10_000,
+def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, seed: int = TEST_SEED_BASE,
                  threads: int = 2, config: PeadConfig | None = None) -> dict[str, float]:
     """Means over ``episodes`` episodes (env i seeded ``seed + i``) under ``policy``: reward,
     success, peak and mean |F| (N) and |M| (N·m), steps. ``config`` replaces the preset."""
@@ -113,7 +113,7 @@ def load_policy(run_dir: str | Path, untrained: bool = False) -> Policy:
     return act
 
 
-def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100, seed: int = 10_000,
+def compare(run_dir: str | Path, preset: str | None = None, episodes: int = 100, seed: int = TEST_SEED_BASE,
             baselines: bool = True, threads: int = 2) -> dict[str, Any]:
     """Trained policy vs fixed K̂ vs the untrained policy on the same held-out seeds (``seed`` +
     i; without ``baselines`` the trained policy only), and trained vs fixed K̂ at the two corner

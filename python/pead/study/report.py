@@ -92,10 +92,11 @@ def _pm(ms: tuple[float, float], fmt: str = ".2f") -> str:
     return f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}"
 
 
-def _verdict(diff: float, se: float) -> str:
-    """holds when the difference is in the claimed direction by more than 2 standard errors,
-    does not hold when it is as clearly the other way, and is a tie in between."""
-    if not np.isfinite(diff):
+def verdict(diff: float, se: float) -> str:
+    """The one rule behind every claim: *holds* when ``diff`` (signed so that positive is the
+    claimed direction) exceeds 2 standard errors, *does not hold* when it is as clearly negative,
+    a *tie* in between."""
+    if not np.isfinite(diff) or not np.isfinite(se):
         return "n/a"
     if diff > 2 * se:
         return "holds"
@@ -104,9 +105,22 @@ def _verdict(diff: float, se: float) -> str:
     return "tie (within noise)"
 
 
-def _se(a: dict[str, Any], b: dict[str, Any], key: str) -> float:
-    va, vb = ([r["metrics"][key] for r in g["runs"]] for g in (a, b))
-    return float(np.sqrt(np.nanvar(va, ddof=1) / len(va) + np.nanvar(vb, ddof=1) / len(vb))) if min(len(va), len(vb)) > 1 else 0.0
+def welch(a: list[float], b: list[float]) -> tuple[float, float]:
+    """Mean difference a − b of two groups of seeds and its standard error (unpaired, unequal
+    variances); seeds with a NaN metric are left out."""
+    va, vb = (np.asarray(x, float)[np.isfinite(x)] for x in (a, b))
+    if len(va) < 2 or len(vb) < 2:
+        return float("nan"), float("nan")
+    return float(va.mean() - vb.mean()), float(np.sqrt(va.var(ddof=1) / len(va) + vb.var(ddof=1) / len(vb)))
+
+
+def paired(a: list[float], b: list[float]) -> tuple[float, float]:
+    """Mean of the per-seed differences a_s − b_s and its standard error over seeds."""
+    d = np.asarray(a, float) - np.asarray(b, float)
+    d = d[np.isfinite(d)]
+    if len(d) < 2:
+        return float("nan"), float("nan")
+    return float(d.mean()), float(d.std(ddof=1) / np.sqrt(len(d)))
 
 
 def _peads(groups: dict[GroupKey, Any], algo: str, task: Task) -> list[GroupKey]:
@@ -125,8 +139,14 @@ def main_pead(groups: dict[GroupKey, Any], algo: str, task: Task) -> GroupKey | 
     return best[len(best) // 2]
 
 
-def claims(groups: dict[GroupKey, Any], fixed: dict[Task, dict[str, float]]) -> list[dict[str, str]]:
-    """The paper's claims, each with its metric, values and verdict."""
+def _metric(g: dict[str, Any], key: str) -> list[float]:
+    return [r["metrics"][key] for r in g["runs"]]
+
+
+def claims(groups: dict[GroupKey, Any], fixed: dict[Task, dict[int, dict[str, float]]]) -> list[dict[str, str]]:
+    """The paper's claims, each comparing the groups it names, with values and a verdict by the
+    one rule (``verdict``). ``fixed`` holds fixed K̂'s held-out statistics per task and test seed,
+    so the force claims pair each trained run with fixed K̂ on that run's own test episodes."""
     out = []
     for algo, task in sorted({(k.algo, k.task) for k in groups}):
         g3, g6 = groups.get(GroupKey(algo, "3d", "", task)), groups.get(GroupKey(algo, "6d", "", task))
@@ -134,38 +154,47 @@ def claims(groups: dict[GroupKey, Any], fixed: dict[Task, dict[str, float]]) -> 
         gp = groups.get(pk) if pk else None
         tag = f"{algo.upper()} ({task.label})"
 
-        def add(claim: str, metric: str, a: dict | None, b: dict | None, key: str, sign: float, unit: str = "") -> None:
+        def add(claim: str, metric: str, values: str, diff_se: tuple[float, float], sign: float) -> None:
+            d, se = diff_se
+            out.append({"claim": f"{tag}: {claim}", "metric": metric, "values": values,
+                        "difference": f"{sign * d:+.3g} ± {se:.2g}" if np.isfinite(d) else "n/a",
+                        "verdict": verdict(sign * d, se)})
+
+        def between(claim: str, a: dict | None, b: dict | None, names: str, key: str, sign: float,
+                    label: str, unit: str = "", fmt: str = ".2f") -> None:
             if a is None or b is None:
                 return
-            va, vb = a["metrics"][key][0], b["metrics"][key][0]
-            out.append({"claim": f"{tag}: {claim}", "metric": metric, "values": f"{va:.2f} vs {vb:.2f}{unit}",
-                        "verdict": _verdict(sign * (va - vb), _se(a, b, key))})
+            (ma, sa), (mb, sb) = a["metrics"][key], b["metrics"][key]
+            add(claim, f"{label}, {names}", f"{ma:{fmt}} ± {sa:{fmt}} vs {mb:{fmt}} ± {sb:{fmt}}{unit}",
+                welch(_metric(a, key), _metric(b, key)), sign)
 
-        add("3-D converges faster than 6-D", "episodes to 90 % of gain, 3-D vs 6-D", g3, g6, "episodes_to_90pct_gain", -1)
-        add("6-D reaches a higher final reward than 3-D", "final reward, 6-D vs 3-D", g6, g3, "final_reward", 1)
-        add("PEAD reaches the 6-D final reward", "final reward, PEAD vs 6-D", gp, g6, "final_reward", 1)
-        add("PEAD converges faster than 6-D", "episodes to 90 % of gain, PEAD vs 6-D", gp, g6, "episodes_to_90pct_gain", -1)
-        add("PEAD costs no more optimisation time than 6-D", "optimisation + extension s, PEAD vs 6-D", gp, g6,
-            "opt_ext_time_s", -1, " s")
-        if gp is not None and task in fixed:
-            t, f = gp["test"], fixed[task]
-            out.append({"claim": f"{tag}: trained policy has lower forces than fixed K̂",
-                        "metric": f"peak |F| on {t['episodes']} test episodes, PEAD vs fixed K̂",
-                        "values": f"{t['peak_force_n']:.2f} vs {f['peak_force_n']:.2f} N "
-                                  f"(peak |M| {t['peak_moment_nm']:.3f} vs {f['peak_moment_nm']:.3f} N·m)",
-                        "verdict": "holds" if t["peak_force_n"] < f["peak_force_n"] else "does not hold"})
-            neg = [r["eval"]["corners"]["fig8_negative"] for r in gp["runs"]]
-            ok = float(np.mean([c["trained"]["success"] for c in neg]))
-            fixed_ok = neg[0]["fixed_k_hat"]["success"] == 1.0
-            pf = np.mean([c["trained"]["peak_force_n"] for c in neg])
-            pf0 = neg[0]["fixed_k_hat"]["peak_force_n"]
-            # The paper: the trained policy succeeds at the negative corner, fixed K̂ does not.
-            verdict = ("holds" if ok == 1.0 and not fixed_ok else
-                       "partly: both succeed" if ok == 1.0 else "does not hold")
-            out.append({"claim": f"{tag}: robust to the negative initial error where fixed K̂ fails (Fig. 8)",
-                        "metric": "success at [−0.2 mm ×3, −0.5° ×3], trained (over seeds) vs fixed K̂; peak |F|",
-                        "values": f"{100 * ok:.0f} % vs {100 * float(fixed_ok):.0f} %; {pf:.2f} vs {pf0:.2f} N",
-                        "verdict": verdict})
+        speed, final = "episodes to 90 % of gain", "final reward"
+        between("3-D converges faster than 6-D", g3, g6, "3-D vs 6-D", "episodes_to_90pct_gain", -1, speed, fmt=".0f")
+        between("6-D reaches a higher final reward than 3-D", g6, g3, "6-D vs 3-D", "final_reward", 1, final)
+        between("PEAD converges faster than 6-D", gp, g6, "PEAD vs 6-D", "episodes_to_90pct_gain", -1, speed, fmt=".0f")
+        between("PEAD reaches a higher final reward than 6-D", gp, g6, "PEAD vs 6-D", "final_reward", 1, final)
+        between("PEAD reaches a higher final reward than 3-D", gp, g3, "PEAD vs 3-D", "final_reward", 1, final)
+        between("PEAD costs less optimisation time than 6-D (Table I)", gp, g6, "PEAD vs 6-D", "opt_ext_time_s", -1,
+                "optimisation + extension time", " s", ".1f")
+        if gp is None or task not in fixed:
+            continue
+        runs = gp["runs"]
+        base = [fixed[task][r["eval"]["seed"]] for r in runs]
+        for key, what, unit, fmt in (("peak_force_n", "peak |F|", "N", ".2f"), ("peak_moment_nm", "peak |M|", "N·m", ".3f")):
+            tr = [r["eval"]["held_out"]["trained"][key] for r in runs]
+            fk = [b[key] for b in base]
+            add(f"the trained policy has a lower {what} than fixed K̂",
+                f"{what} {unit}, mean of each seed's {runs[0]['eval']['held_out']['trained']['episodes']} test "
+                f"episodes, PEAD vs fixed K̂ on the same episodes (paired)",
+                f"{np.mean(tr):{fmt}} vs {np.mean(fk):{fmt}} {unit}", paired(tr, fk), -1)
+        neg = [r["eval"]["corners"]["fig8_negative"] for r in runs]
+        ok = [float(c["trained"]["success"]) for c in neg]
+        fixed_ok = float(neg[0]["fixed_k_hat"]["success"])
+        pf = np.mean([c["trained"]["peak_force_n"] for c in neg])
+        add("succeeds at the negative corner error, where fixed K̂ fails (Fig. 8)",
+            "success at [−0.2 mm ×3, −0.5° ×3], PEAD (fraction of seeds) vs fixed K̂; peak |F|",
+            f"{100 * np.mean(ok):.0f} % vs {100 * fixed_ok:.0f} %; {pf:.2f} vs {neg[0]['fixed_k_hat']['peak_force_n']:.2f} N",
+            paired(ok, [fixed_ok] * len(ok)), 1)
     return out
 
 
@@ -179,20 +208,27 @@ def report(sweep_dir: str | Path, fixed_episodes: int = 100) -> Path:
     if not groups:
         raise FileNotFoundError(f"no finished runs under {sweep_dir}/runs")
     tasks = sorted({k.task for k in groups})
-    # Fixed K̂ on the same held-out seeds the runs were tested on (seed 10 000 + n·s + i).
-    fixed: dict[Task, dict[str, float]] = {}
-    for task in tasks:
-        ev = [r["eval"] for k, g in groups.items() if k.task == task for r in g["runs"]]
-        n = ev[0]["held_out"]["trained"]["episodes"]
-        seeds = sorted({e["seed"] for e in ev})
-        parts = [run_episodes(fixed_k_hat, task.preset, n, s, config=task.config()) for s in seeds]
-        fixed[task] = {k: float(np.mean([p[k] for p in parts])) for k in parts[0]} | {"episodes": n * len(seeds)}
+    # Fixed K̂ on the same held-out episodes each run was tested on (``held_out_seed``).
+    fixed = {task: fixed_k_hat_by_seed(groups, task) for task in tasks}
     _write_csv(out, groups)
     for task in tasks:
         _plot_fig6(groups, task, out / f"fig6_{task.slug}.png")
         _plot_corners(sweep_dir, groups, task, out / f"corners_{task.slug}.png")
     (out / "report.md").write_text(_markdown(sweep_dir, groups, fixed, claims(groups, fixed)))
     return out
+
+
+def fixed_k_hat_by_seed(groups: dict[GroupKey, Any], task: Task) -> dict[int, dict[str, float]]:
+    """Fixed K̂ on each test-seed block the task's runs were evaluated on, keyed by first seed."""
+    ev = [r["eval"] for k, g in groups.items() if k.task == task for r in g["runs"]]
+    n = ev[0]["held_out"]["trained"]["episodes"]
+    config = task.config()
+    return {s: run_episodes(fixed_k_hat, task.preset, n, s, config=config) for s in sorted({e["seed"] for e in ev})}
+
+
+def _pooled(by_seed: dict[int, dict[str, float]]) -> dict[str, float]:
+    parts = list(by_seed.values())
+    return {k: float(np.mean([p[k] for p in parts])) for k in parts[0]} | {"episodes": sum(p["episodes"] for p in parts)}
 
 
 def _write_csv(out: Path, groups: dict) -> None:
@@ -287,15 +323,18 @@ def _markdown(sweep_dir: Path, groups: dict, fixed: dict, verdicts: list[dict[st
                      f"{_pm(m['opt_ext_time_s'], '.1f')} | {_pm(m['wall_time_s'], '.0f')} | {t['reward']:.3f} | "
                      f"{100 * t['success']:.1f} % | "
                      f"{t['peak_force_n']:.2f} | {t['peak_moment_nm']:.3f} |")
-    for task, f in fixed.items():
+    for task, by_seed in fixed.items():
+        f = _pooled(by_seed)
         lines.append(f"| fixed K̂ | {task.label} | — | — | — | — | — | — | — | {f['reward']:.3f} | "
                      f"{100 * f['success']:.1f} % | {f['peak_force_n']:.2f} | {f['peak_moment_nm']:.3f} |")
     lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
-              "ran on the same episodes.", "", "## Claims", "", "| claim | metric | values | verdict |", "|---|---|---|---|"]
+              "ran on the same episodes.", "", "## Claims", "", "| claim | metric | values | difference ± SE | verdict |", "|---|---|---|---|---|"]
     cell = lambda text: text.replace("|", "\\|")  # noqa: E731
-    lines += [f"| {cell(c['claim'])} | {cell(c['metric'])} | {cell(c['values'])} | {c['verdict']} |" for c in verdicts]
-    lines += ["", "Verdicts: *holds* when the difference is in the claimed direction by more than two standard errors "
-              "over seeds, *does not hold* when it is that clearly the other way, a *tie* in between. The force "
-              "claims compare pooled means.", ""]
+    lines += [f"| {cell(c['claim'])} | {cell(c['metric'])} | {cell(c['values'])} | {c['difference']} | {c['verdict']} |" for c in verdicts]
+    lines += ["", "Verdicts, one rule for every claim: *holds* when the difference is in the claimed direction by "
+              "more than two standard errors over seeds, *does not hold* when it is that clearly the other way, a "
+              "*tie* in between. Differences are signed so that + is the claimed direction. Training metrics "
+              "compare two groups of seeds (Welch); the force and corner claims pair each seed's run with fixed K̂ "
+              "on that run's own test episodes.", ""]
     return "\n".join(lines)
 

@@ -40,7 +40,7 @@ from pead.agents.ddpg import DDPGConfig
 from pead.agents.ppo import PPOConfig
 from pead.config import flatten
 from pead.errors import ConfigError
-from pead.learn.settings import TrainConfig
+from pead.learn.settings import TrainConfig, held_out_seed
 from pead.study.evaluation import compare
 from pead.study.records import RunSummary
 
@@ -179,7 +179,7 @@ def run_one(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
     tc = TrainConfig(**run.train, out=str(out))
     trainer = ppo.train if run.algo == "ppo" else ddpg.train
     rows = trainer(tc, run.algo_config(), resume=True)  # type: ignore[operator]
-    res = compare(out, episodes=run.eval_episodes, seed=10_000 + run.eval_episodes * tc.seed, baselines=False,
+    res = compare(out, episodes=run.eval_episodes, seed=held_out_seed(tc.seed, run.eval_episodes), baselines=False,
                   threads=tc.threads)
     last = rows[-max(1, len(rows) // 10):]
     summary = RunSummary(run.name, run.algo, dict(tc.__dict__), run.hyper, len(rows),
