@@ -7,6 +7,7 @@ import argparse
 import ast
 import inspect
 import json
+import os
 import sys
 import textwrap
 import time
@@ -162,6 +163,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     t = time.perf_counter()
     results = sweep(spec, out, args.engine, args.workers, args.address, {"preset": args.preset})
     minutes = (time.perf_counter() - t) / 60
+    # The study's own wall time, for the report: a re-launch that only resumes says so by `ran`.
+    Path(out, "study.json").write_text(json.dumps(
+        {"preset": args.preset, "spec": str(spec), "engine": args.engine, "cores": os.cpu_count(),
+         "ran": len(results), "wall_min": round(minutes, 2)}, indent=2))
     rep = report(out)
     print(f"study on {args.preset}: {len(results)} runs in {minutes:.1f} min; report in {rep}/report.md")
     return 1 if any("error" in r for r in results) else 0

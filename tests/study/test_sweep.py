@@ -110,6 +110,15 @@ def test_run_metrics_final_reward_and_data_efficiency():
     assert 45 <= m["episodes_to_90pct_final"] <= 55 and 45 <= m["episodes_to_90pct_gain"] <= 55
 
 
+def test_a_curve_that_ends_below_its_start_has_no_time_to_gain_but_a_mean_reward():
+    # DDPG on `paper` starts near fixed K̂, dips once updates start and may end lower: 0.1 called
+    # that "90 % of the gain at episode 10", which made a collapsing run look fastest.
+    r = np.concatenate([np.full(30, 10.0), np.full(100, 3.0), np.full(170, 8.0)])
+    m = run_metrics(r)
+    assert np.isnan(m["episodes_to_90pct_gain"])
+    assert m["mean_reward"] == pytest.approx(r.mean())
+
+
 def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     slow = np.concatenate([np.linspace(0, 12, 200), np.full(100, 12.0)])
     fast = np.concatenate([np.linspace(0, 10, 40), np.full(260, 10.0)])
@@ -127,7 +136,8 @@ def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     assert g6["metrics"]["final_reward"][1] == pytest.approx(0.1)
     assert g6["test"]["episodes"] == 30
     # Fixed K̂ per test-seed block: 10 N, so PEAD's 8 N is lower on every seed; moments equal.
-    fixed = {paper: {10_000 + 10 * s: {"peak_force_n": 10.0 + 0.01 * s, "peak_moment_nm": 0.3} for s in range(3)}}
+    fixed = {paper: {10_000 + 10 * s: {"peak_force_n": 10.0 + 0.01 * s, "peak_moment_nm": 0.3, "reward": 0.9 - 0.01 * s}
+                     for s in range(3)}}
     verdicts = {c["claim"].split(": ", 1)[1]: c["verdict"] for c in claims(groups, fixed)}
     assert verdicts["3-D converges faster than 6-D"] == "holds"
     assert verdicts["6-D reaches a higher final reward than 3-D"] == "holds"
@@ -137,6 +147,9 @@ def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     assert verdicts["PEAD costs less optimisation time than 6-D (Table I)"] == "holds"
     assert verdicts["the trained policy has a lower peak |F| than fixed K̂"] == "holds"
     assert verdicts["the trained policy has a lower peak |M| than fixed K̂"] == "tie (within noise)"
+    # Every group's policy scores 1.0 on its test episodes: ties between groups, above fixed K̂'s 0.9.
+    assert verdicts["PEAD's policy scores higher than 3-D's on the test episodes"] == "tie (within noise)"
+    assert verdicts["the trained PEAD policy scores higher than fixed K̂ on the test episodes"] == "holds"
     # Both succeed at the corner: no difference, so the robustness claim cannot hold.
     assert verdicts["succeeds at the negative corner error, where fixed K̂ fails (Fig. 8)"] == "tie (within noise)"
 

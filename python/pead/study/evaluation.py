@@ -37,15 +37,18 @@ def fixed_k_hat(obs: np.ndarray) -> np.ndarray:
 def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, seed: int = TEST_SEED_BASE,
                  threads: int = 2, config: PeadConfig | None = None) -> dict[str, float]:
     """Means over ``episodes`` episodes (env i seeded ``seed + i``) under ``policy``: reward,
-    success, peak and mean |F| (N) and |M| (N·m), steps. ``config`` replaces the preset."""
+    success, peak and mean |F| (N) and |M| (N·m), steps, and ``mean_action``, the six correction
+    factors averaged over each episode's steps. ``config`` replaces the preset."""
     env = AssemblyVecEnv(num_envs=episodes, preset=preset, config=config, threads=threads)
     obs, _ = env.reset(seed=seed)
     ret, done = np.zeros(episodes), np.zeros(episodes, bool)
     success, peak_f, peak_m, steps = (np.zeros(episodes) for _ in range(4))
-    sum_f, sum_m = np.zeros(episodes), np.zeros(episodes)
+    sum_f, sum_m, sum_a = np.zeros(episodes), np.zeros(episodes), np.zeros((episodes, 6))
     while not done.all():
-        obs, r, term, trunc, info = env.step(policy(obs).astype(np.float32))
+        a = np.asarray(policy(obs), np.float32)
+        obs, r, term, trunc, info = env.step(a)
         live = ~done & ~info["autoreset"]
+        sum_a[live] += a[live]
         ret[live] += r[live]
         sum_f[live] += np.linalg.norm(obs[live, 6:9], axis=1)
         sum_m[live] += np.linalg.norm(obs[live, 9:12], axis=1)
@@ -57,7 +60,8 @@ def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, see
     return {"episodes": episodes, "reward": float(ret.mean()), "reward_std": float(ret.std()),
             "success": float(success.mean()), "peak_force_n": float(peak_f.mean()),
             "peak_moment_nm": float(peak_m.mean()), "mean_force_n": float((sum_f / steps).mean()),
-            "mean_moment_nm": float((sum_m / steps).mean()), "steps": float(steps.mean())}
+            "mean_moment_nm": float((sum_m / steps).mean()), "steps": float(steps.mean()),
+            "mean_action": (sum_a / steps[:, None]).mean(0).tolist()}
 
 
 def corner_episode(policy: Policy, preset: str, error: np.ndarray,

@@ -4,11 +4,13 @@ Fig. 7/8 corner episodes and a verdict per claim of the paper.
 
 Metrics, per run and then mean ± std over seeds:
 - final reward: mean episode reward over the last 10 % of episodes;
+- mean reward: mean episode reward over all episodes, the area under the curve. The claims use
+  it for data-efficiency: it rewards a curve that rises early and stays up, and stays defined
+  when a curve starts high and dips, as DDPG's do once updates start;
 - episodes to 90 % of final: first episode where the 10-episode moving mean reaches 0.9 × the
-  final reward (the paper's data-efficiency; it degenerates when the first episodes already
-  score 90 % of the final, as on this task, hence also)
+  final reward (degenerate when the first episodes already score 90 % of the final);
 - episodes to 90 % of gain: where the moving mean first covers 90 % of the way from its first
-  value to the final reward;
+  value to the final reward (undefined when the curve ends no higher than it started);
 - times: optimisation + extension (the paper's Table I) and wall-clock;
 - test episodes: success, peak |F| and |M| pooled over the seeds' held-out episodes.
 """
@@ -51,8 +53,9 @@ def run_metrics(reward: np.ndarray) -> dict[str, float]:
     m = _smooth(reward)
     offset = SMOOTH - 1 if len(reward) >= SMOOTH else 0  # m[j] averages episodes j+1 … j+SMOOTH
     reach = np.flatnonzero(m >= 0.9 * final) if final > 0 else np.array([], int)
-    gain = np.flatnonzero(m >= m[0] + 0.9 * (final - m[0])) if final > m[0] else np.array([0])
-    return {"final_reward": final,
+    # No gain (the curve ends at or below where it started) leaves the measure undefined, not 0.
+    gain = np.flatnonzero(m >= m[0] + 0.9 * (final - m[0])) if final > m[0] else np.array([], int)
+    return {"final_reward": final, "mean_reward": float(reward.mean()),
             "episodes_to_90pct_final": float(reach[0] + offset + 1) if len(reach) else float("nan"),
             "episodes_to_90pct_gain": float(gain[0] + offset + 1) if len(gain) else float("nan")}
 
@@ -71,7 +74,7 @@ def aggregate(sweep_dir: str | Path) -> dict[GroupKey, dict[str, Any]]:
     for g in groups.values():
         g["runs"].sort(key=lambda r: r["metrics"]["seed"])
         g["metrics"] = {k: _mean_std([r["metrics"][k] for r in g["runs"]]) for k in
-                        ("final_reward", "episodes_to_90pct_final", "episodes_to_90pct_gain", "opt_ext_time_s",
+                        ("final_reward", "mean_reward", "episodes_to_90pct_final", "episodes_to_90pct_gain", "opt_ext_time_s",
                          "wall_time_s", "extension_time_s")}
         ev = [r["eval"]["held_out"]["trained"] for r in g["runs"]]
         n = sum(e["episodes"] for e in ev)
@@ -89,7 +92,7 @@ def _mean_std(v: list[float]) -> tuple[float, float]:
 
 
 def _pm(ms: tuple[float, float], fmt: str = ".2f") -> str:
-    return f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}"
+    return f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}" if np.isfinite(ms[0]) else "—"
 
 
 def verdict(diff: float, se: float) -> str:
@@ -168,16 +171,34 @@ def claims(groups: dict[GroupKey, Any], fixed: dict[Task, dict[int, dict[str, fl
             add(claim, f"{label}, {names}", f"{ma:{fmt}} ± {sa:{fmt}} vs {mb:{fmt}} ± {sb:{fmt}}{unit}",
                 welch(_metric(a, key), _metric(b, key)), sign)
 
-        speed, final = "episodes to 90 % of gain", "final reward"
-        between("3-D converges faster than 6-D", g3, g6, "3-D vs 6-D", "episodes_to_90pct_gain", -1, speed, fmt=".0f")
+        speed, final = "mean training reward over all episodes (area under the curve)", "final reward"
+        between("3-D converges faster than 6-D", g3, g6, "3-D vs 6-D", "mean_reward", 1, speed)
         between("6-D reaches a higher final reward than 3-D", g6, g3, "6-D vs 3-D", "final_reward", 1, final)
-        between("PEAD converges faster than 6-D", gp, g6, "PEAD vs 6-D", "episodes_to_90pct_gain", -1, speed, fmt=".0f")
+        between("PEAD converges faster than 6-D", gp, g6, "PEAD vs 6-D", "mean_reward", 1, speed)
         between("PEAD reaches a higher final reward than 6-D", gp, g6, "PEAD vs 6-D", "final_reward", 1, final)
         between("PEAD reaches a higher final reward than 3-D", gp, g3, "PEAD vs 3-D", "final_reward", 1, final)
         between("PEAD costs less optimisation time than 6-D (Table I)", gp, g6, "PEAD vs 6-D", "opt_ext_time_s", -1,
                 "optimisation + extension time", " s", ".1f")
+        # The same claims on the deterministic policies: groups of one seed share test episodes.
+        def tested(claim: str, a: dict | None, b: dict | None, names: str) -> None:
+            if a is None or b is None:
+                return
+            ra, rb = ({r["eval"]["seed"]: r["eval"]["held_out"]["trained"]["reward"] for r in g["runs"]} for g in (a, b))
+            common = sorted(set(ra) & set(rb))
+            add(claim, f"test reward, {names}, paired by seed ({len(common)} seeds)",
+                f"{np.mean([ra[k] for k in common]):.2f} vs {np.mean([rb[k] for k in common]):.2f}",
+                paired([ra[k] for k in common], [rb[k] for k in common]), 1)
+
+        tested("6-D's policy scores higher than 3-D's on the test episodes", g6, g3, "6-D vs 3-D")
+        tested("PEAD's policy scores higher than 6-D's on the test episodes", gp, g6, "PEAD vs 6-D")
+        tested("PEAD's policy scores higher than 3-D's on the test episodes", gp, g3, "PEAD vs 3-D")
         if gp is None or task not in fixed:
             continue
+        tr = [r["eval"]["held_out"]["trained"]["reward"] for r in gp["runs"]]
+        fk = [fixed[task][r["eval"]["seed"]]["reward"] for r in gp["runs"]]
+        add("the trained PEAD policy scores higher than fixed K̂ on the test episodes",
+            "test reward, PEAD vs fixed K̂ on the same episodes (paired)", f"{np.mean(tr):.2f} vs {np.mean(fk):.2f}",
+            paired(tr, fk), 1)
         runs = gp["runs"]
         base = [fixed[task][r["eval"]["seed"]] for r in runs]
         for key, what, unit, fmt in (("peak_force_n", "peak |F|", "N", ".2f"), ("peak_moment_nm", "peak |M|", "N·m", ".3f")):
@@ -214,7 +235,8 @@ def report(sweep_dir: str | Path, fixed_episodes: int = 100) -> Path:
     for task in tasks:
         _plot_fig6(groups, task, out / f"fig6_{task.slug}.png")
         _plot_corners(sweep_dir, groups, task, out / f"corners_{task.slug}.png")
-    (out / "report.md").write_text(_markdown(sweep_dir, groups, fixed, claims(groups, fixed)))
+    factors = {k: v for task in tasks for k, v in learned_factors(sweep_dir, groups, task).items()}
+    (out / "report.md").write_text(_markdown(sweep_dir, groups, fixed, claims(groups, fixed), factors))
     return out
 
 
@@ -226,26 +248,40 @@ def fixed_k_hat_by_seed(groups: dict[GroupKey, Any], task: Task) -> dict[int, di
     return {s: run_episodes(fixed_k_hat, task.preset, n, s, config=config) for s in sorted({e["seed"] for e in ev})}
 
 
+def learned_factors(sweep_dir: Path, groups: dict[GroupKey, Any], task: Task) -> dict[GroupKey, np.ndarray]:
+    """Per main group (3-D, 6-D, main PEAD), each seed's six correction factors averaged over its
+    held-out test episodes: what the policies learned to do, as a (seeds, 6) array."""
+    config, out = task.config(), {}
+    for algo in sorted({k.algo for k in groups if k.task == task}):
+        for key in (GroupKey(algo, "3d", "", task), GroupKey(algo, "6d", "", task), main_pead(groups, algo, task)):
+            if key in groups:
+                out[key] = np.array([run_episodes(load_policy(sweep_dir / "runs" / r["name"]), task.preset,
+                                                  r["eval"]["held_out"]["trained"]["episodes"], r["eval"]["seed"],
+                                                  config=config)["mean_action"] for r in groups[key]["runs"]])
+    return out
+
+
 def _pooled(by_seed: dict[int, dict[str, float]]) -> dict[str, float]:
     parts = list(by_seed.values())
-    return {k: float(np.mean([p[k] for p in parts])) for k in parts[0]} | {"episodes": sum(p["episodes"] for p in parts)}
+    return {k: float(np.mean([p[k] for p in parts])) for k in parts[0] if np.isscalar(parts[0][k])} | \
+        {"episodes": sum(p["episodes"] for p in parts)}
 
 
 def _write_csv(out: Path, groups: dict) -> None:
     with open(out / "runs.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["algo", "stages", "extend_at", "preset", "run", "seed", "final_reward", "episodes_to_90pct_final",
+        w.writerow(["algo", "stages", "extend_at", "preset", "run", "seed", "final_reward", "mean_reward", "episodes_to_90pct_final",
                     "episodes_to_90pct_gain", "opt_ext_time_s", "wall_time_s", "test_success", "test_peak_force_n",
                     "test_peak_moment_nm"])
         for key, g in sorted(groups.items()):
             for r in g["runs"]:
                 m, t = r["metrics"], r["eval"]["held_out"]["trained"]
-                w.writerow([key.algo, key.stages, key.extend_at, key.task.label, r["name"], m["seed"], m["final_reward"], m["episodes_to_90pct_final"],
+                w.writerow([key.algo, key.stages, key.extend_at, key.task.label, r["name"], m["seed"], m["final_reward"], m["mean_reward"], m["episodes_to_90pct_final"],
                             m["episodes_to_90pct_gain"], m["opt_ext_time_s"], m["wall_time_s"], t["success"],
                             t["peak_force_n"], t["peak_moment_nm"]])
     with open(out / "groups.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        cols = ["final_reward", "episodes_to_90pct_final", "episodes_to_90pct_gain", "opt_ext_time_s", "wall_time_s"]
+        cols = ["final_reward", "mean_reward", "episodes_to_90pct_final", "episodes_to_90pct_gain", "opt_ext_time_s", "wall_time_s"]
         w.writerow(["algo", "stages", "extend_at", "preset", "seeds"] + [f"{c}_{s}" for c in cols for s in ("mean", "std")]
                    + ["test_episodes", "test_success", "test_peak_force_n", "test_peak_moment_nm"])
         for key, g in sorted(groups.items()):
@@ -310,23 +346,44 @@ def _plot_corners(sweep_dir: Path, groups: dict[GroupKey, Any], task: Task, path
     plt.close(fig)
 
 
-def _markdown(sweep_dir: Path, groups: dict, fixed: dict, verdicts: list[dict[str, str]]) -> str:
+def _markdown(sweep_dir: Path, groups: dict, fixed: dict, verdicts: list[dict[str, str]],
+              factors: dict[GroupKey, np.ndarray]) -> str:
     lines = [f"# Report: {sweep_dir.name}", "",
              "## Training (mean ± std over seeds)", "",
-             "| algo | preset | stages | seeds | final reward | ep → 90 % final | ep → 90 % gain | opt + ext s "
+             "| algo | preset | stages | seeds | final reward | mean reward | ep → 90 % final | ep → 90 % gain | opt + ext s "
              "| wall s | test reward | test success | test peak \\|F\\| N | test peak \\|M\\| N·m |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, g in sorted(groups.items(), key=lambda kv: (kv[0].task, kv[0].algo, kv[0].stages, kv[0].extend_at)):
         m, t = g["metrics"], g["test"]
-        lines.append(f"| {key.algo} | {key.task.label} | {key.label} | {g['seeds']} | {_pm(m['final_reward'], '.3f')} | "
+        lines.append(f"| {key.algo} | {key.task.label} | {key.label} | {g['seeds']} | {_pm(m['final_reward'], '.3f')} | {_pm(m['mean_reward'], '.3f')} | "
                      f"{_pm(m['episodes_to_90pct_final'], '.0f')} | {_pm(m['episodes_to_90pct_gain'], '.0f')} | "
                      f"{_pm(m['opt_ext_time_s'], '.1f')} | {_pm(m['wall_time_s'], '.0f')} | {t['reward']:.3f} | "
                      f"{100 * t['success']:.1f} % | "
                      f"{t['peak_force_n']:.2f} | {t['peak_moment_nm']:.3f} |")
     for task, by_seed in fixed.items():
         f = _pooled(by_seed)
-        lines.append(f"| fixed K̂ | {task.label} | — | — | — | — | — | — | — | {f['reward']:.3f} | "
+        lines.append(f"| fixed K̂ | {task.label} | — | — | — | — | — | — | — | — | {f['reward']:.3f} | "
                      f"{100 * f['success']:.1f} % | {f['peak_force_n']:.2f} | {f['peak_moment_nm']:.3f} |")
+    lines += ["", "## Table I: optimisation + extension time, s (mean ± std over seeds)", "",
+              "| algo | preset | 3-D | 6-D | PEAD |", "|---|---|---|---|---|"]
+    for algo, task in sorted({(k.algo, k.task) for k in groups}):
+        pk = main_pead(groups, algo, task)
+        cells = [groups.get(k) for k in (GroupKey(algo, "3d", "", task), GroupKey(algo, "6d", "", task), pk)]
+        row = [_pm(g["metrics"]["opt_ext_time_s"], ".1f") if g else "—" for g in cells]
+        if pk:
+            row[2] += f" (@{pk.extend_at})"
+        lines.append(f"| {algo} | {task.label} | " + " | ".join(row) + " |")
+    lines += ["", "## Learned correction factors a (eq. 10), per gain: each seed's mean over its test steps, "
+              "mean ± std over seeds", "",
+              "| algo | preset | stages | k_x | k_y | k_z | k_α | k_β | k_γ |", "|---|---|---|---|---|---|---|---|---|"]
+    for key, f in factors.items():
+        lines.append(f"| {key.algo} | {key.task.label} | {key.label} | " + " | ".join(
+            f"{m:+.2f} ± {sd:.2f}" for m, sd in zip(f.mean(0), f.std(0, ddof=1) if len(f) > 1 else 0 * f[0])) + " |")
+    study = sweep_dir / "study.json"
+    if study.exists():
+        st = json.loads(study.read_text())
+        lines += ["", f"Study: {st['ran']} runs in {st['wall_min']:.1f} min wall on {st['cores']} cores "
+                  f"({st['engine']} engine)."]
     lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
               "ran on the same episodes.", "", "## Claims", "", "| claim | metric | values | difference ± SE | verdict |", "|---|---|---|---|---|"]
     cell = lambda text: text.replace("|", "\\|")  # noqa: E731
