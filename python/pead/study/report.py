@@ -376,9 +376,10 @@ def _markdown(sweep_dir: Path, groups: dict, fixed: dict, verdicts: list[dict[st
     lines += ["", "## Learned correction factors a (eq. 10), per gain: each seed's mean over its test steps, "
               "mean ± std over seeds", "",
               "| algo | preset | stages | k_x | k_y | k_z | k_α | k_β | k_γ |", "|---|---|---|---|---|---|---|---|---|"]
-    for key, f in factors.items():
+    for key, per_seed in factors.items():
+        sds = per_seed.std(0, ddof=1) if len(per_seed) > 1 else np.zeros(6)
         lines.append(f"| {key.algo} | {key.task.label} | {key.label} | " + " | ".join(
-            f"{m:+.2f} ± {sd:.2f}" for m, sd in zip(f.mean(0), f.std(0, ddof=1) if len(f) > 1 else 0 * f[0])) + " |")
+            f"{m:+.2f} ± {sd:.2f}" for m, sd in zip(per_seed.mean(0), sds)) + " |")
     study = sweep_dir / "study.json"
     if study.exists():
         st = json.loads(study.read_text())
