@@ -85,7 +85,7 @@ def test_bad_specs_get_clear_errors(tmp_path, body, message):
         load_spec(spec(tmp_path, body))
 
 
-def _fake_run(root, name, algo, mode, seed, rewards, extend_at="150", peak_f=10.0, opt_s=1.0):
+def _fake_run(root, name, algo, mode, seed, rewards, extend_at="150", peak_f=10.0, opt_s=1.0, hyper=None):
     d = root / "runs" / name
     d.mkdir(parents=True)
     with open(d / "progress.csv", "w", newline="") as fh:
@@ -96,6 +96,7 @@ def _fake_run(root, name, algo, mode, seed, rewards, extend_at="150", peak_f=10.
              "mean_force_n": 2.0, "mean_moment_nm": 0.1, "steps": 50.0}
     corner = {"trained": {**stats, "peak_force_n": peak_f}, "fixed_k_hat": {**stats, "peak_force_n": 12.0}}
     summary = {"name": name, "algo": algo, "train": {"mode": mode, "extend_at": extend_at, "seed": seed, "preset": "paper"},
+               "hyper": hyper or {},
                "opt_time_s": opt_s, "extension_time_s": 0.01, "wall_time_s": 10.0,
                "eval": {"preset": "paper", "seed": 10_000 + 10 * seed, "held_out": {"trained": stats},
                         "corners": {"fig7_positive": corner, "fig8_negative": corner}}}
@@ -117,6 +118,17 @@ def test_a_curve_that_ends_below_its_start_has_no_time_to_gain_but_a_mean_reward
     m = run_metrics(r)
     assert np.isnan(m["episodes_to_90pct_gain"])
     assert m["mean_reward"] == pytest.approx(r.mean())
+
+
+def test_runs_that_differ_in_a_hyperparameter_are_separate_groups(tmp_path):
+    # A noise sweep (experiments/ddpg_noise.toml) must not pool σ = 0.05 and σ = 0.1 as seeds.
+    for s in range(2):
+        for sigma in (0.05, 0.1):
+            _fake_run(tmp_path, f"d6-{sigma}-{s}", "ddpg", "6d", s, np.full(20, sigma), hyper={"noise_std": sigma})
+    groups = aggregate(tmp_path)
+    assert {k.task for k in groups} == {Task("paper", "", "ddpg.noise_std=0.05"), Task("paper", "", "ddpg.noise_std=0.1")}
+    assert all(g["seeds"] == 2 for g in groups.values())
+    assert Task("paper", "", "ddpg.noise_std=0.1").label == "paper [ddpg.noise_std=0.1]"
 
 
 def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
@@ -189,9 +201,14 @@ def test_a_local_sweep_runs_skips_finished_runs_and_resumes_an_interrupted_one(t
     assert (done / "progress.csv").read_text().splitlines()[1:] == before.splitlines()[1:]
     out = report(tmp_path / "sweep")
     md = (out / "report.md").read_text()
-    assert "| ddpg | paper | pead @2 | 2 |" in md and "fixed K̂" in md and "## Claims" in md
-    for name in ("runs.csv", "groups.csv", "fig6_paper.png", "corners_paper.png"):
+    # The tiny spec sets DDPG hyperparameters, so its task label names them.
+    assert "| ddpg | paper [ddpg.batch_size=16,ddpg.learning_starts_episode=1] | pead @2 | 2 |" in md and "fixed K̂" in md and "## Claims" in md
+    for name in ("runs.csv", "groups.csv"):
         assert (out / name).stat().st_size > 100
+    # One Fig. 6 and one corner figure per task: here DDPG's and PPO's hyperparameters differ.
+    for kind in ("fig6", "corners"):
+        figures = sorted(out.glob(f"{kind}_paper_*.png"))
+        assert len(figures) == 2 and all(f.stat().st_size > 100 for f in figures)
 
 
 def test_a_tiny_sweep_runs_on_a_local_ray_instance(tmp_path):

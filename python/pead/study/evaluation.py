@@ -35,7 +35,7 @@ def fixed_k_hat(obs: np.ndarray) -> np.ndarray:
 
 
 def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, seed: int = TEST_SEED_BASE,
-                 threads: int = 2, config: PeadConfig | None = None) -> dict[str, float]:
+                 threads: int = 2, config: PeadConfig | None = None) -> dict[str, Any]:
     """Means over ``episodes`` episodes (env i seeded ``seed + i``) under ``policy``: reward,
     success, peak and mean |F| (N) and |M| (N·m), steps, and ``mean_action``, the six correction
     factors averaged over each episode's steps. ``config`` replaces the preset."""

@@ -11,17 +11,22 @@ from pead.learn.settings import TrainConfig
 
 
 class Task(NamedTuple):
-    """What a run was trained on: a preset and its env overrides."""
+    """What a run was trained on: a preset, its env overrides and the algorithm's non-default
+    hyperparameters. Groups are compared within one task, so runs that differ in any of the
+    three are never pooled as seeds of one group."""
 
     preset: str
     """Task preset, e.g. "paper"."""
     env: str = ""
     """Env config overrides (``TrainConfig.env``), "" for none."""
+    hyper: str = ""
+    """Non-default hyperparameters as sorted ``algo.key=value`` pairs, "" for the defaults."""
 
     @property
     def label(self) -> str:
-        """"preset" or "preset+overrides", for tables."""
-        return f"{self.preset}+{self.env}" if self.env else self.preset
+        """"preset", "preset+overrides", then any hyperparameters in brackets, for tables."""
+        base = f"{self.preset}+{self.env}" if self.env else self.preset
+        return f"{base} [{self.hyper}]" if self.hyper else base
 
     @property
     def slug(self) -> str:
@@ -87,7 +92,8 @@ class RunSummary:
         tc = self.train_config()
         plan, _ = tc.plan()
         stages = "pead" if plan.names == ["3d", "6d"] else "→".join(plan.names)
-        return GroupKey(self.algo, stages, str(tc.extend_at) if len(plan.names) > 1 else "", Task(tc.preset, tc.env))
+        hyper = ",".join(f"{self.algo}.{k}={v}" for k, v in sorted(self.hyper.items()))
+        return GroupKey(self.algo, stages, str(tc.extend_at) if len(plan.names) > 1 else "", Task(tc.preset, tc.env, hyper))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""

@@ -252,12 +252,18 @@ def learned_factors(sweep_dir: Path, groups: dict[GroupKey, Any], task: Task) ->
     """Per main group (3-D, 6-D, main PEAD), each seed's six correction factors averaged over its
     held-out test episodes: what the policies learned to do, as a (seeds, 6) array."""
     config, out = task.config(), {}
+
+    def factors(run: dict[str, Any]) -> list[float]:
+        held = run["eval"]["held_out"]["trained"]
+        if "mean_action" in held:  # evaluated by this version's sweep: no need to run it again
+            return held["mean_action"]
+        return run_episodes(load_policy(sweep_dir / "runs" / run["name"]), task.preset, held["episodes"],
+                            run["eval"]["seed"], config=config)["mean_action"]
+
     for algo in sorted({k.algo for k in groups if k.task == task}):
         for key in (GroupKey(algo, "3d", "", task), GroupKey(algo, "6d", "", task), main_pead(groups, algo, task)):
             if key in groups:
-                out[key] = np.array([run_episodes(load_policy(sweep_dir / "runs" / r["name"]), task.preset,
-                                                  r["eval"]["held_out"]["trained"]["episodes"], r["eval"]["seed"],
-                                                  config=config)["mean_action"] for r in groups[key]["runs"]])
+                out[key] = np.array([factors(r) for r in groups[key]["runs"]])
     return out
 
 
