@@ -1,5 +1,5 @@
 """The report on synthetic run directories: run metrics, groups as typed records, claims and
-the one verdict rule."""
+their verdicts (the rule itself is pinned in test_stats.py)."""
 
 import csv
 import json
@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from pead.study.records import GroupKey, Task
-from pead.study.report import aggregate, claims, paired, run_metrics, verdict, welch
+from pead.study.report import aggregate, aggregate_scores, chance_summary, claims, run_metrics
+from pead.study.stats import Interval, paired
 
 
 def _fake_run(root, name, algo, mode, seed, rewards, extend_at="150", peak_f=10.0, opt_s=1.0, hyper=None):
@@ -72,7 +73,8 @@ def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     # Fixed K̂ per test-seed block: 10 N, so PEAD's 8 N is lower on every seed; moments equal.
     fixed = {paper: {10_000 + 10 * s: {"peak_force_n": 10.0 + 0.01 * s, "peak_moment_nm": 0.3, "reward": 0.9 - 0.01 * s}
                      for s in range(3)}}
-    verdicts = {c["claim"].split(": ", 1)[1]: c["verdict"] for c in claims(groups, fixed)}
+    table = claims(groups, fixed)
+    verdicts = {c["claim"].split(": ", 1)[1]: c["verdict"] for c in table}
     assert verdicts["3-D converges faster than 6-D"] == "holds"
     assert verdicts["6-D reaches a higher final reward than 3-D"] == "holds"
     assert verdicts["PEAD converges faster than 6-D"] == "holds"
@@ -86,16 +88,20 @@ def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     assert verdicts["the trained PEAD policy scores higher than fixed K̂ on the test episodes"] == "holds"
     # Both succeed at the corner: no difference, so the robustness claim cannot hold.
     assert verdicts["succeeds at the negative corner error, where fixed K̂ fails (Fig. 8)"] == "tie (within noise)"
-
-def test_verdict_is_two_standard_errors_in_the_claimed_direction():
-    assert verdict(0.21, 0.1) == "holds"
-    assert verdict(0.19, 0.1) == "tie (within noise)"
-    assert verdict(-0.21, 0.1) == "does not hold"
-    assert verdict(float("nan"), 0.1) == "n/a"
+    # Every 3-D seed beats every 6-D seed on mean reward; 6-D and PEAD end equal seed by seed.
+    poi = {c["claim"].split(": ", 1)[1]: c["p_improvement"] for c in table}
+    assert poi["3-D converges faster than 6-D"] == "1.00 [1.00, 1.00]"
+    assert poi["PEAD reaches a higher final reward than 6-D"].startswith("0.50 ")
+    assert chance_summary(table).startswith("Of 13 verdicts with a test, 7 hold and 0 do not hold. With no real difference "
+                                     "behind any of them, 13 × 0.05 = 0.65 would hold by chance and as many would not hold: 1.3 clear verdicts in all.")
+    # IQM of 3 seeds cuts none: 6-D's final rewards 12.0, 12.1, 12.2 average 12.1.
+    scores = aggregate_scores(groups)[GroupKey("ddpg", "6d", "", paper)]
+    assert scores["final reward"].value == pytest.approx(12.1)
+    assert 12.0 <= scores["final reward"].lo < 12.1 < scores["final reward"].hi <= 12.2
+    assert scores["test reward"] == Interval(1.0, 1.0, 1.0)
 
 def test_a_three_percent_force_drop_within_seed_noise_is_a_tie_not_holds():
     # 0.1's report called any drop "holds"; a 3 % drop that flips sign between seeds is noise.
     trained, fixed = [11.0, 11.6, 10.9, 11.5, 10.7], [11.46] * 5
-    d, se = paired(trained, fixed)
-    assert d < 0 and verdict(-d, se) == "tie (within noise)"
-    assert welch([1.0, 1.1, 0.9], [0.0, 0.1, -0.1]) == pytest.approx((1.0, np.sqrt(2 * 0.01 / 3)))
+    test = paired(trained, fixed, -1)
+    assert test.diff > 0 and test.verdict == "tie (within noise)"

@@ -13,6 +13,10 @@ Metrics, per run and then mean ± std over seeds:
   value to the final reward (undefined when the curve ends no higher than it started);
 - times: optimisation + extension (the paper's Table I) and wall-clock;
 - test episodes: success, peak |F| and |M| pooled over the seeds' held-out episodes.
+
+Per group the report also gives the IQM of the final, mean and test reward with stratified-
+bootstrap 95 % intervals, and per claim a verdict by one rule (a one-sided t-test at α = 0.05)
+with the probability of improvement: both are ``pead.study.stats``, which defines them.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from pead.errors import ConfigError
 from pead.learn.rundir import RunDir, final_reward
 from pead.study.evaluation import CORNERS, corner_episode, fixed_k_hat, load_policy, run_episodes
 from pead.study.records import Group, GroupKey, RunRecord, Task, group_of
+from pead.study.stats import ALPHA, FAILS, HOLDS, NA, REPS, SEED, Interval, Test, expected_by_chance, iqm, \
+    paired, probability_of_improvement, welch
 from pead.study.sweep import run_summaries
 from pead.viz import plot_episode
 
@@ -87,37 +93,6 @@ def _pm(ms: tuple[float, float], fmt: str = ".2f") -> str:
     return f"{ms[0]:{fmt}} ± {ms[1]:{fmt}}" if np.isfinite(ms[0]) else "—"
 
 
-def verdict(diff: float, se: float) -> str:
-    """The one rule behind every claim: *holds* when ``diff`` (signed so that positive is the
-    claimed direction) exceeds 2 standard errors, *does not hold* when it is as clearly negative,
-    a *tie* in between."""
-    if not np.isfinite(diff) or not np.isfinite(se):
-        return "n/a"
-    if diff > 2 * se:
-        return "holds"
-    if diff < -2 * se:
-        return "does not hold"
-    return "tie (within noise)"
-
-
-def welch(a: list[float], b: list[float]) -> tuple[float, float]:
-    """Mean difference a − b of two groups of seeds and its standard error (unpaired, unequal
-    variances); seeds with a NaN metric are left out."""
-    va, vb = (np.asarray(x, float)[np.isfinite(x)] for x in (a, b))
-    if len(va) < 2 or len(vb) < 2:
-        return float("nan"), float("nan")
-    return float(va.mean() - vb.mean()), float(np.sqrt(va.var(ddof=1) / len(va) + vb.var(ddof=1) / len(vb)))
-
-
-def paired(a: list[float], b: list[float]) -> tuple[float, float]:
-    """Mean of the per-seed differences a_s − b_s and its standard error over seeds."""
-    d = np.asarray(a, float) - np.asarray(b, float)
-    d = d[np.isfinite(d)]
-    if len(d) < 2:
-        return float("nan"), float("nan")
-    return float(d.mean()), float(d.std(ddof=1) / np.sqrt(len(d)))
-
-
 def _peads(groups: dict[GroupKey, Group], algo: str, task: Task) -> list[GroupKey]:
     """The PEAD groups of one algorithm and task, by extension point."""
     return sorted((k for k in groups if k.algo == algo and k.stages == "pead" and k.task == task),
@@ -139,9 +114,11 @@ def _metric(g: Group, key: str) -> list[float]:
 
 
 def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, float]]]) -> list[dict[str, str]]:
-    """The paper's claims, each comparing the groups it names, with values and a verdict by the
-    one rule (``verdict``). ``fixed`` holds fixed K̂'s held-out statistics per task and test seed,
-    so the force claims pair each trained run with fixed K̂ on that run's own test episodes."""
+    """The paper's claims, each comparing the groups it names, with values, a verdict by the one
+    rule (``pead.study.stats``: Welch's t-test between groups of seeds, the paired one where seeds
+    share test episodes) and the probability of improvement. ``fixed`` holds fixed K̂'s held-out
+    statistics per task and test seed, so the force claims pair each trained run with fixed K̂ on
+    that run's own test episodes."""
     out = []
     for algo, task in sorted({(k.algo, k.task) for k in groups}):
         g3, g6 = groups.get(GroupKey(algo, "3d", "", task)), groups.get(GroupKey(algo, "6d", "", task))
@@ -149,11 +126,14 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
         gp = groups.get(pk) if pk else None
         tag = f"{algo.upper()} ({task.label})"
 
-        def add(claim: str, metric: str, values: str, diff_se: tuple[float, float], sign: float) -> None:
-            d, se = diff_se
+        def add(claim: str, metric: str, values: str, a: list[float], b: list[float], sign: float,
+                is_paired: bool = False) -> None:
+            """One claim that a's seeds beat b's (``sign`` −1: lower is better)."""
+            test: Test = (paired if is_paired else welch)(a, b, sign)
+            poi: Interval = probability_of_improvement(a, b, sign)
             out.append({"claim": f"{tag}: {claim}", "metric": metric, "values": values,
-                        "difference": f"{sign * d:+.3g} ± {se:.2g}" if np.isfinite(d) else "n/a",
-                        "verdict": verdict(sign * d, se)})
+                        "difference": test.describe(), "p_improvement": poi.describe(".2f"),
+                        "verdict": test.verdict})
 
         def between(claim: str, a: Group | None, b: Group | None, names: str, key: str, sign: float,
                     label: str, unit: str = "", fmt: str = ".2f") -> None:
@@ -161,7 +141,7 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
                 return
             (ma, sa), (mb, sb) = a.metrics[key], b.metrics[key]
             add(claim, f"{label}, {names}", f"{ma:{fmt}} ± {sa:{fmt}} vs {mb:{fmt}} ± {sb:{fmt}}{unit}",
-                welch(_metric(a, key), _metric(b, key)), sign)
+                _metric(a, key), _metric(b, key), sign)
 
         speed, final = "mean training reward over all episodes (area under the curve)", "final reward"
         between("3-D converges faster than 6-D", g3, g6, "3-D vs 6-D", "mean_reward", 1, speed)
@@ -179,7 +159,7 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
             common = sorted(set(ra) & set(rb))
             add(claim, f"test reward, {names}, paired by seed ({len(common)} seeds)",
                 f"{np.mean([ra[k] for k in common]):.2f} vs {np.mean([rb[k] for k in common]):.2f}",
-                paired([ra[k] for k in common], [rb[k] for k in common]), 1)
+                [ra[k] for k in common], [rb[k] for k in common], 1, is_paired=True)
 
         tested("6-D's policy scores higher than 3-D's on the test episodes", g6, g3, "6-D vs 3-D")
         tested("PEAD's policy scores higher than 6-D's on the test episodes", gp, g6, "PEAD vs 6-D")
@@ -190,7 +170,7 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
         fk = [fixed[task][r.eval["seed"]]["reward"] for r in gp.runs]
         add("the trained PEAD policy scores higher than fixed K̂ on the test episodes",
             "test reward, PEAD vs fixed K̂ on the same episodes (paired)", f"{np.mean(tr):.2f} vs {np.mean(fk):.2f}",
-            paired(tr, fk), 1)
+            tr, fk, 1, is_paired=True)
         runs = gp.runs
         base = [fixed[task][r.eval["seed"]] for r in runs]
         for key, what, unit, fmt in (("peak_force_n", "peak |F|", "N", ".2f"), ("peak_moment_nm", "peak |M|", "N·m", ".3f")):
@@ -199,7 +179,7 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
             add(f"the trained policy has a lower {what} than fixed K̂",
                 f"{what} {unit}, mean of each seed's {runs[0].eval['held_out']['trained']['episodes']} test "
                 f"episodes, PEAD vs fixed K̂ on the same episodes (paired)",
-                f"{np.mean(tr):{fmt}} vs {np.mean(fk):{fmt}} {unit}", paired(tr, fk), -1)
+                f"{np.mean(tr):{fmt}} vs {np.mean(fk):{fmt}} {unit}", tr, fk, -1, is_paired=True)
         neg = [r.eval["corners"]["fig8_negative"] for r in runs]
         ok = [float(c["trained"]["success"]) for c in neg]
         fixed_ok = float(neg[0]["fixed_k_hat"]["success"])
@@ -207,7 +187,7 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
         add("succeeds at the negative corner error, where fixed K̂ fails (Fig. 8)",
             "success at [−0.2 mm ×3, −0.5° ×3], PEAD (fraction of seeds) vs fixed K̂; peak |F|",
             f"{100 * np.mean(ok):.0f} % vs {100 * fixed_ok:.0f} %; {pf:.2f} vs {neg[0]['fixed_k_hat']['peak_force_n']:.2f} N",
-            paired(ok, [fixed_ok] * len(ok)), 1)
+            ok, [fixed_ok] * len(ok), 1, is_paired=True)
     return out
 
 
@@ -257,6 +237,25 @@ def learned_factors(sweep_dir: Path, groups: dict[GroupKey, Group], task: Task) 
             if key in groups:
                 out[key] = np.array([factors(r) for r in groups[key].runs])
     return out
+
+
+SCORES = {"final reward": lambda r: r.metrics["final_reward"], "mean reward": lambda r: r.metrics["mean_reward"],
+          "test reward": lambda r: r.eval["held_out"]["trained"]["reward"]}
+"""The per-seed scores whose IQM the report gives per group."""
+
+
+def aggregate_scores(groups: dict[GroupKey, Group]) -> dict[GroupKey, dict[str, Interval]]:
+    """Per group and score of ``SCORES``: the IQM over seeds with its bootstrap 95 % interval."""
+    return {key: {name: iqm([score(r) for r in g.runs]) for name, score in SCORES.items()} for key, g in groups.items()}
+
+
+def chance_summary(verdicts: list[dict[str, str]]) -> str:
+    """How many clear verdicts the table has, next to how many chance alone would give."""
+    tested = [c["verdict"] for c in verdicts if c["verdict"] != NA]
+    held, failed, chance = tested.count(HOLDS), tested.count(FAILS), expected_by_chance(len(tested))
+    return (f"Of {len(tested)} verdicts with a test, {held} hold and {failed} do not hold. With no real difference "
+            f"behind any of them, {len(tested)} × {ALPHA} = {chance:.3g} would hold by chance and as many would not "
+            f"hold: {2 * chance:.3g} clear verdicts in all.")
 
 
 def _pooled(by_seed: dict[int, dict[str, float]]) -> dict[str, float]:
@@ -378,19 +377,33 @@ def _markdown(sweep_dir: Path, groups: dict[GroupKey, Group], fixed: dict[Task, 
         sds = per_seed.std(0, ddof=1) if len(per_seed) > 1 else np.zeros(6)
         lines.append(f"| {key.algo} | {key.task.label} | {key.label} | " + " | ".join(
             f"{m:+.2f} ± {sd:.2f}" for m, sd in zip(per_seed.mean(0), sds)) + " |")
+    lines += ["", "## Aggregate scores: IQM over seeds [stratified-bootstrap 95 % interval] (rliable)", "",
+              "| algo | preset | stages | seeds | " + " | ".join(SCORES) + " |", "|---|---|---|---|" + "---|" * len(SCORES)]
+    for key, scores in sorted(aggregate_scores(groups).items(),
+                              key=lambda kv: (kv[0].task, kv[0].algo, kv[0].stages, kv[0].extend_at)):
+        lines.append(f"| {key.algo} | {key.task.label} | {key.label} | {groups[key].seeds} | "
+                     + " | ".join(v.describe() for v in scores.values()) + " |")
     study = sweep_dir / "study.json"
     if study.exists():
         st = json.loads(study.read_text())
         lines += ["", f"Study: {st['ran']} runs in {st['wall_min']:.1f} min wall on {st['cores']} cores "
                   f"({st['engine']} engine)."]
     lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
-              "ran on the same episodes.", "", "## Claims", "", "| claim | metric | values | difference ± SE | verdict |", "|---|---|---|---|---|"]
+              "ran on the same episodes.", "", "## Claims", "",
+              "| claim | metric | values | difference [95 % CI]; t-test | P(improvement) [95 % CI] | verdict |",
+              "|---|---|---|---|---|---|"]
     cell = lambda text: text.replace("|", "\\|")  # noqa: E731
-    lines += [f"| {cell(c['claim'])} | {cell(c['metric'])} | {cell(c['values'])} | {c['difference']} | {c['verdict']} |" for c in verdicts]
-    lines += ["", "Verdicts, one rule for every claim: *holds* when the difference is in the claimed direction by "
-              "more than two standard errors over seeds, *does not hold* when it is that clearly the other way, a "
-              "*tie* in between. Differences are signed so that + is the claimed direction. Training metrics "
-              "compare two groups of seeds (Welch); the force and corner claims pair each seed's run with fixed K̂ "
-              "on that run's own test episodes.", ""]
+    lines += [f"| {cell(c['claim'])} | {cell(c['metric'])} | {cell(c['values'])} | {c['difference']} | "
+              f"{c['p_improvement']} | {c['verdict']} |" for c in verdicts]
+    lines += ["", chance_summary(verdicts), "",
+              f"Verdicts, one rule for every claim: a one-sided t-test at α = {ALPHA} (scipy). A claim *holds* when "
+              f"the test in the claimed direction gives p < {ALPHA}, *does not hold* when the test the other way "
+              "does, and is a *tie* otherwise; p is the claimed direction's. Training metrics compare two groups of "
+              "seeds (Welch's t-test, Welch–Satterthwaite df); the test-episode claims pair seeds that share test "
+              "episodes, and the force and corner claims pair each seed's run with fixed K̂ on that run's own test "
+              "episodes (paired t-test). Differences are means, signed so that + is the claimed direction; their "
+              "95 % interval is two-sided, so a claim with 0.025 ≤ p < 0.05 holds with an interval that reaches 0. "
+              "P(improvement) is the chance that a seed of the group claimed better beats a seed of the other "
+              f"(rliable; ties count half), with a stratified-bootstrap interval ({REPS} draws, seed {SEED}).", ""]
     return "\n".join(lines)
 
