@@ -377,19 +377,20 @@ def _markdown(sweep_dir: Path, groups: dict[GroupKey, Group], fixed: dict[Task, 
         sds = per_seed.std(0, ddof=1) if len(per_seed) > 1 else np.zeros(6)
         lines.append(f"| {key.algo} | {key.task.label} | {key.label} | " + " | ".join(
             f"{m:+.2f} ± {sd:.2f}" for m, sd in zip(per_seed.mean(0), sds)) + " |")
-    lines += ["", "## Aggregate scores: IQM over seeds [stratified-bootstrap 95 % interval] (rliable)", "",
-              "| algo | preset | stages | seeds | " + " | ".join(SCORES) + " |", "|---|---|---|---|" + "---|" * len(SCORES)]
-    for key, scores in sorted(aggregate_scores(groups).items(),
-                              key=lambda kv: (kv[0].task, kv[0].algo, kv[0].stages, kv[0].extend_at)):
-        lines.append(f"| {key.algo} | {key.task.label} | {key.label} | {groups[key].seeds} | "
-                     + " | ".join(v.describe() for v in scores.values()) + " |")
     study = sweep_dir / "study.json"
     if study.exists():
         st = json.loads(study.read_text())
         lines += ["", f"Study: {st['ran']} runs in {st['wall_min']:.1f} min wall on {st['cores']} cores "
                   f"({st['engine']} engine)."]
     lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
-              "ran on the same episodes.", "", "## Claims", "",
+              "ran on the same episodes."]
+    lines += ["", "## Aggregate scores: IQM over seeds [stratified-bootstrap 95 % interval] (rliable)", "",
+              "| algo | preset | stages | seeds | " + " | ".join(SCORES) + " |", "|---|---|---|---|" + "---|" * len(SCORES)]
+    for key, scores in sorted(aggregate_scores(groups).items(),
+                              key=lambda kv: (kv[0].task, kv[0].algo, kv[0].stages, kv[0].extend_at)):
+        lines.append(f"| {key.algo} | {key.task.label} | {key.label} | {groups[key].seeds} | "
+                     + " | ".join(v.describe() for v in scores.values()) + " |")
+    lines += ["", "## Claims", "",
               "| claim | metric | values | difference [95 % CI]; t-test | P(improvement) [95 % CI] | verdict |",
               "|---|---|---|---|---|---|"]
     cell = lambda text: text.replace("|", "\\|")  # noqa: E731
