@@ -33,7 +33,7 @@ from pead.errors import ConfigError
 from pead.learn.rundir import RunDir, final_reward
 from pead.study.evaluation import CORNERS, corner_episode, fixed_k_hat, load_policy, run_episodes
 from pead.study.records import Group, GroupKey, RunRecord, Task, group_of
-from pead.study.stats import ALPHA, FAILS, HOLDS, NA, REPS, SEED, Interval, Test, expected_by_chance, iqm, \
+from pead.study.stats import ALPHA, FAILS, HOLDS, NA, REPS, SEED, Comparison, Interval, expected_by_chance, iqm, \
     paired, probability_of_improvement, welch
 from pead.study.sweep import run_summaries
 from pead.viz import plot_episode
@@ -129,7 +129,7 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
         def add(claim: str, metric: str, values: str, a: list[float], b: list[float], sign: float,
                 is_paired: bool = False) -> None:
             """One claim that a's seeds beat b's (``sign`` −1: lower is better)."""
-            test: Test = (paired if is_paired else welch)(a, b, sign)
+            test: Comparison = (paired if is_paired else welch)(a, b, sign)
             poi: Interval = probability_of_improvement(a, b, sign)
             out.append({"claim": f"{tag}: {claim}", "metric": metric, "values": values,
                         "difference": test.describe(), "p_improvement": poi.describe(".2f"),

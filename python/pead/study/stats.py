@@ -60,8 +60,9 @@ HOLDS, FAILS, TIE, NA = "holds", "does not hold", "tie (within noise)", "n/a"
 
 
 @dataclass(frozen=True)
-class Test:
-    """One claim's t-test, signed so that + is the claimed direction."""
+class Comparison:
+    """One claim's t-test (a class not named Test*, which pytest would collect), signed so that + is
+    the claimed direction."""
 
     diff: float
     ci: tuple[float, float]
@@ -92,7 +93,7 @@ class Test:
                 f"df = {self.df:.1f}, p = {_p(self.p)}")
 
 
-NO_TEST = Test(math.nan, (math.nan, math.nan), math.nan, math.nan, math.nan, math.nan, False, 0)
+NO_COMPARISON = Comparison(math.nan, (math.nan, math.nan), math.nan, math.nan, math.nan, math.nan, False, 0)
 
 
 def _p(p: float) -> str:
@@ -104,42 +105,42 @@ def _finite(x: list[float] | np.ndarray) -> np.ndarray:
     return a[np.isfinite(a)]
 
 
-def welch(a: list[float] | np.ndarray, b: list[float] | np.ndarray, sign: float = 1) -> Test:
+def welch(a: list[float] | np.ndarray, b: list[float] | np.ndarray, sign: float = 1) -> Comparison:
     """Welch's t-test of mean(a) − mean(b) for two independent groups of seeds; ``sign`` −1
     claims a < b."""
     va, vb = _finite(a), _finite(b)
     if len(va) < 2 or len(vb) < 2:
-        return NO_TEST
+        return NO_COMPARISON
     return _test(lambda alt: scipy.stats.ttest_ind(va, vb, equal_var=False, alternative=alt),
                  va.mean() - vb.mean(), va.var(ddof=1) + vb.var(ddof=1) == 0, sign, False, min(len(va), len(vb)))
 
 
-def paired(a: list[float] | np.ndarray, b: list[float] | np.ndarray, sign: float = 1) -> Test:
+def paired(a: list[float] | np.ndarray, b: list[float] | np.ndarray, sign: float = 1) -> Comparison:
     """The paired t-test of the per-seed differences a_s − b_s; ``sign`` −1 claims a < b."""
     aa, bb = np.asarray(a, float), np.asarray(b, float)
     keep = np.isfinite(aa) & np.isfinite(bb)
     aa, bb = aa[keep], bb[keep]
     if len(aa) < 2:
-        return NO_TEST
+        return NO_COMPARISON
     d = aa - bb
     return _test(lambda alt: scipy.stats.ttest_rel(aa, bb, alternative=alt), d.mean(), d.var(ddof=1) == 0,
                  sign, True, len(aa))
 
 
-def _test(run: Callable[[str], Any], diff: float, no_spread: bool, sign: float, is_paired: bool, n: int) -> Test:
+def _test(run: Callable[[str], Any], diff: float, no_spread: bool, sign: float, is_paired: bool, n: int) -> Comparison:
     """Runs the scipy test ``run(alternative)`` both ways, and two-sided for t, df and the interval."""
     claimed, opposite = ("greater", "less") if sign > 0 else ("less", "greater")
     d = sign * float(diff) + 0.0  # + 0.0: an exact tie prints as +0, not -0
     if no_spread:  # the difference is exact: scipy's t is ±inf or NaN and its interval NaN
         p = 0.0 if d > 0 else 1.0 if d < 0 else 0.5
-        return Test(d, (d, d), math.copysign(math.inf, d) if d else math.nan, math.nan, p, 1 - p, is_paired, n)
+        return Comparison(d, (d, d), math.copysign(math.inf, d) if d else math.nan, math.nan, p, 1 - p, is_paired, n)
     with warnings.catch_warnings():  # nearly equal seeds: scipy warns of precision loss, the test stands
         warnings.simplefilter("ignore", RuntimeWarning)
         two = run("two-sided")
         lo, hi = (float(v) for v in two.confidence_interval(CONFIDENCE))
         p, p_against = float(run(claimed).pvalue), float(run(opposite).pvalue)
     ci = (lo, hi) if sign > 0 else (-hi, -lo)
-    return Test(d, ci, sign * float(two.statistic), float(two.df), p, p_against, is_paired, n)
+    return Comparison(d, ci, sign * float(two.statistic), float(two.df), p, p_against, is_paired, n)
 
 
 def expected_by_chance(tests: int) -> float:
