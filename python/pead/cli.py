@@ -228,19 +228,27 @@ def _with_profile(overrides: dict[str, Any], profile: str | None) -> dict[str, A
 def _sweep(args: argparse.Namespace) -> int:
     from pead.study.sweep import load_spec, sweep
 
+    from pead.study.storage import is_uri
+
     overrides = _with_profile(_overrides(args.set), args.profile)
     load_spec(args.spec, overrides)  # a bad spec fails before any directory is made
-    _writable(args.out, "--out", directory=True)
-    results = sweep(args.spec, args.out, args.engine, args.workers, args.address, overrides)
+    if bool(args.out) == bool(args.storage):
+        raise ConfigError("invalid arguments: give the sweep's place as --out DIR or --storage URI (one of them)")
+    where = args.out or args.storage
+    if not is_uri(where):
+        _writable(where, "--storage" if args.storage else "--out", directory=True)
+    results = sweep(args.spec, where, args.engine, args.workers, args.address, overrides, max_retries=args.max_retries)
     failed = [r["name"] for r in results if "error" in r]
-    print(f"{len(results) - len(failed)} runs done, {len(failed)} failed; runs in {args.out}/runs")
+    print(f"{len(results) - len(failed)} runs done, {len(failed)} failed; runs in {where}/runs")
     return 1 if failed else 0
 
 
 def _report_cmd(args: argparse.Namespace) -> int:
     from pead.study.report import report
 
-    out = report(args.sweep_dir)
+    from pead.study.storage import Storage
+
+    out = report(Storage(args.sweep_dir).mirror())  # a URI: a local copy of its runs
     print((out / "report.md").read_text(), end="")
     print(f"wrote {out}/report.md, runs.csv, groups.csv and the figures")
     return 0
@@ -332,13 +340,20 @@ def main(argv: list[str] | None = None) -> int:
     sw = command("sweep", "run a TOML sweep spec (grid over algo, mode, seeds, hyperparameters)")
     sw.add_argument("spec", help="TOML spec, or the name of one that ships with pead: "
                                  "paper, extension, ddpg_noise (see pead.study.sweep)")
-    sw.add_argument("--out", required=True, help="sweep directory; re-running skips finished runs")
+    sw.add_argument("--out", default="", help="sweep directory; re-running skips finished runs")
+    sw.add_argument("--storage", default="", metavar="URI",
+                    help="instead of --out: where the sweep lives for workers that share no filesystem, a path "
+                         "or an fsspec/pyarrow URI (s3://bucket/sweep, gs://…, file:///…); each run trains in "
+                         "local scratch and syncs there at every checkpoint (docs/scaling.md)")
+    sw.add_argument("--max-retries", type=int, default=3,
+                    help="Ray: times a run whose worker or node is lost starts again from its last synced "
+                         "checkpoint (default: 3)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a setting in every run, e.g. --set preset=hard (repeatable)")
     _add_profile_arg(sw, "every run's (a spec's `profile` key too; this flag wins)")
     _add_engine_args(sw)
     rp = command("report", "tables, Fig. 6 curves, Table I times and claim verdicts of a sweep")
-    rp.add_argument("sweep_dir", help="a directory written by pead sweep")
+    rp.add_argument("sweep_dir", help="a directory written by pead sweep, or its --storage URI")
     rr = command("reproduce", "the paper's study (Fig. 6, Table I, Fig. 7/8) on one preset, then its report")
     rr.add_argument("--preset", default="paper", choices=PRESETS, help="task preset (default: paper)")
     rr.add_argument("--spec", default="", help="study spec (default: paper.toml, shipped with pead)")

@@ -2,7 +2,10 @@
 ``SWEEP_DIR/runs/NAME``, executed in worker processes on this machine (``engine="local"``)
 or as Ray tasks (``engine="ray"``, local or an existing cluster). A run whose summary.json
 exists is finished and skipped; an interrupted one resumes from its last checkpoint, so
-re-launching an interrupted sweep loses at most one checkpoint interval per run.
+re-launching an interrupted sweep loses at most one checkpoint interval per run. SWEEP_DIR may
+be a storage URI (``pead.study.storage``: ``s3://``, ``file://`` …) that workers sync their runs
+to, so no node needs to share a filesystem; on Ray a run whose worker or node is lost is
+retried from its last synced checkpoint.
 
 Spec (every key optional except ``grid``)::
 
@@ -41,6 +44,7 @@ from pead.errors import ConfigError
 from pead.learn.rundir import RunDir, RunSummary, final_reward, non_default, run_name
 from pead.learn.settings import TrainConfig, held_out_seed
 from pead.study.evaluation import compare
+from pead.study.storage import Storage, synced_run
 
 TRAIN_FIELDS = {f.name: f for f in fields(TrainConfig) if f.name != "out"}
 #: The specs that ship with pead (package data): name → path, e.g. SPECS["paper"].
@@ -167,19 +171,21 @@ def load_spec(path: str | Path, overrides: dict[str, Any] | None = None) -> tupl
 def run_one(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
     """Trains (resuming if interrupted) and evaluates one run; returns its summary
     (``RunSummary.to_dict``). Runs in a worker process or a Ray task, so it takes and returns
-    plain values."""
-    rd = RunDir(Path(sweep_dir) / "runs" / run.name)
-    if rd.is_finished():
-        return rd.summary().to_dict()
-    tc = TrainConfig(**run.train, out=str(rd.path))
-    rows = ALGOS[run.algo].train(tc, run.algo_config(), True)
-    res = compare(rd.path, episodes=run.eval_episodes, seed=held_out_seed(tc.seed, run.eval_episodes),
-                  baselines=False, threads=tc.threads)
-    summary = RunSummary(run.name, run.algo, dict(tc.__dict__), run.hyper, len(rows),
-                         final_reward([r["reward"] for r in rows]), rows[-1]["wall_time_s"],
-                         rows[-1]["opt_time_s"], rows[-1]["extension_time_s"], res)
-    rd.write_summary(summary)
-    return summary.to_dict()
+    plain values. ``sweep_dir`` is a path or a storage URI (``pead.study.storage``: then the run
+    trains in a local scratch copy, synced at every checkpoint and at the end)."""
+    with synced_run(Storage(sweep_dir), f"runs/{run.name}") as path:
+        rd = RunDir(path)
+        if rd.is_finished():
+            return rd.summary().to_dict()
+        tc = TrainConfig(**run.train, out=str(rd.path))
+        rows = ALGOS[run.algo].train(tc, run.algo_config(), True)
+        res = compare(rd.path, episodes=run.eval_episodes, seed=held_out_seed(tc.seed, run.eval_episodes),
+                      baselines=False, threads=tc.threads)
+        summary = RunSummary(run.name, run.algo, dict(tc.__dict__), run.hyper, len(rows),
+                             final_reward([r["reward"] for r in rows]), rows[-1]["wall_time_s"],
+                             rows[-1]["opt_time_s"], rows[-1]["extension_time_s"], res)
+        rd.write_summary(summary)
+        return summary.to_dict()
 
 
 def _safe_run(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
@@ -191,66 +197,109 @@ def _safe_run(run: RunSpec, sweep_dir: str) -> dict[str, Any]:
 
 def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", workers: int | None = None,
           address: str | None = None, overrides: dict[str, Any] | None = None,
-          log: Any = print) -> list[dict[str, Any]]:
+          log: Any = print, max_retries: int = 3) -> list[dict[str, Any]]:
     """Runs every unfinished run of the spec; returns their summaries (errors included as
-    {"name", "error"}). ``workers`` defaults to cores // threads per run."""
+    {"name", "error"}). ``sweep_dir`` is a path or a storage URI
+    (``pead.study.storage``). ``workers`` defaults to cores // threads per run. On Ray, a run
+    whose worker or node is lost is started again, up to ``max_retries`` times, from its last
+    synced checkpoint; sweep.json's ``outcomes`` then says, per run, how many attempts it took
+    and what stopped the others."""
     name, runs = load_spec(spec_path, overrides)
-    sweep_dir = Path(sweep_dir)
-    (sweep_dir / "runs").mkdir(parents=True, exist_ok=True)
-    (sweep_dir / "sweep.json").write_text(json.dumps(
-        {"name": name, "spec": str(spec_path), "overrides": overrides or {},
-         "runs": [{"name": r.name, "algo": r.algo, "train": r.train, "hyper": r.hyper} for r in runs]}, indent=2))
-    todo = [r for r in runs if not RunDir(sweep_dir / "runs" / r.name).is_finished()]
+    if max_retries < 0:
+        raise ConfigError(f"invalid config: max_retries must be >= 0, got {max_retries}")
+    store = Storage(sweep_dir)
+    if store.local is not None:
+        (store.local / "runs").mkdir(parents=True, exist_ok=True)
+    else:
+        store.check_shared(f"{engine} workers")
+    location = str(store.local) if store.local is not None else store.location
+    head = {"name": name, "spec": str(spec_path), "overrides": overrides or {},
+            "runs": [{"name": r.name, "algo": r.algo, "train": r.train, "hyper": r.hyper} for r in runs]}
+    store.write_text("sweep.json", json.dumps(head, indent=2))
+    todo = [r for r in runs if not store.finished(r.name)]
     threads = max(int(r.train.get("threads", TRAIN_FIELDS["threads"].default)) for r in runs)
     workers = workers or max(1, (os.cpu_count() or 1) // threads)
     log(f"sweep {name}: {len(runs)} runs, {len(runs) - len(todo)} finished, {len(todo)} to run "
         f"on {engine} ({workers if engine == 'local' else 'ray'} workers × {threads} threads); profiles "
         f"{profiles_used(runs)}")
     if engine == "local":
-        results = list(_local(todo, str(sweep_dir), workers, log))
+        outcomes = list(_local(todo, location, workers, log))
     elif engine == "ray":
-        results = list(_ray(todo, str(sweep_dir), threads, address, log))
+        outcomes = list(_ray(todo, os.path.abspath(location) if store.local is not None else location, threads, address,
+                             max_retries, log))
     else:
         raise ConfigError(f"invalid config: engine `{engine}` (use local or ray)")
-    failed = [r for r in results if "error" in r]
-    for r in failed:
-        log(f"run {r['name']} failed:\n{r['error']}")
+    results = [res for res, _ in outcomes]
+    for res, outcome in outcomes:
+        if "error" in res:
+            log(f"run {res['name']} failed after {outcome['attempts']} attempt(s):\n{res['error']}")
+        elif outcome["lost"]:
+            log(f"run {res['name']} done after {outcome['attempts']} attempts (lost: {'; '.join(outcome['lost'])})")
+    head["outcomes"] = {res["name"]: {"status": "failed" if "error" in res else "done", **outcome,
+                                      **({"cause": res["error"]} if "error" in res else {})}
+                        for res, outcome in outcomes}
+    store.write_text("sweep.json", json.dumps(head, indent=2))
     return results
 
 
-def _local(todo: list[RunSpec], sweep_dir: str, workers: int, log: Any) -> Iterable[dict[str, Any]]:
+def _line(res: dict[str, Any]) -> str:
+    return f"{res['name']}: " + ("FAILED" if "error" in res else
+                                 f"final reward {res['final_reward']:.3f}, {res['wall_time_s']:.0f} s")
+
+
+def _cause(e: BaseException) -> str:
+    """A lost worker's error in a line: its type and first two sentences (what died, and where)."""
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {'. '.join(text.split('. ')[:2])[:240]}"
+
+
+def _local(todo: list[RunSpec], sweep_dir: str, workers: int, log: Any) -> Iterable[tuple[dict[str, Any], dict]]:
     # spawn: a fresh interpreter per worker, no forked torch or rayon state.
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = [pool.submit(_safe_run, r, sweep_dir) for r in todo]
         for k, fut in enumerate(as_completed(futures), 1):
             res = fut.result()
-            log(f"[{k}/{len(todo)}] {res['name']}: " + ("FAILED" if "error" in res else
-                f"final reward {res['final_reward']:.3f}, {res['wall_time_s']:.0f} s"))
-            yield res
+            log(f"[{k}/{len(todo)}] {_line(res)}")
+            yield res, {"attempts": 1, "lost": []}
 
 
-def _ray(todo: list[RunSpec], sweep_dir: str, threads: int, address: str | None, log: Any) -> Iterable[dict[str, Any]]:
+def _ray(todo: list[RunSpec], sweep_dir: str, threads: int, address: str | None, max_retries: int,
+         log: Any) -> Iterable[tuple[dict[str, Any], dict]]:
     try:
         import ray
     except ImportError:
         raise ConfigError("engine `ray` needs Ray: pip install 'pead[ray]'") from None
     started = not ray.is_initialized()
     if started:
-        # An existing cluster when given an address; otherwise a local instance. Workers must
-        # see sweep_dir (a shared filesystem on a cluster).
+        # An existing cluster when given an address; otherwise a local instance. Workers see the
+        # sweep through its storage: a shared path, or a URI every node reaches.
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     try:
-        task = ray.remote(num_cpus=threads)(_safe_run)
-        pending = [task.remote(r, os.path.abspath(sweep_dir)) for r in todo]
+        # Ray's own retries are off: the driver retries, so it knows each run's attempts and causes.
+        task = ray.remote(num_cpus=threads, max_retries=0)(_safe_run)
+        pending = {task.remote(r, sweep_dir): r for r in todo}
+        lost: dict[str, list[str]] = {r.name: [] for r in todo}
         k = 0
         while pending:
-            done, pending = ray.wait(pending)
+            done, _ = ray.wait(list(pending))
             for ref in done:
+                run = pending.pop(ref)
+                try:
+                    res = ray.get(ref)
+                except ray.exceptions.RayTaskError as e:  # _safe_run itself broke: no retry
+                    res = {"name": run.name, "error": str(e)}
+                except ray.exceptions.RayError as e:  # the worker or its node was lost
+                    cause = _cause(e)
+                    lost[run.name].append(cause)
+                    if len(lost[run.name]) <= max_retries:
+                        log(f"run {run.name}: lost ({cause}); retry {len(lost[run.name])}/{max_retries} "
+                            "from its last synced checkpoint")
+                        pending[task.remote(run, sweep_dir)] = run
+                        continue
+                    res = {"name": run.name, "error": f"lost {len(lost[run.name])} times, last: {cause}"}
                 k += 1
-                res = ray.get(ref)
-                log(f"[{k}/{len(todo)}] {res['name']}: " + ("FAILED" if "error" in res else
-                    f"final reward {res['final_reward']:.3f}, {res['wall_time_s']:.0f} s"))
-                yield res
+                log(f"[{k}/{len(todo)}] {_line(res)}")
+                yield res, {"attempts": len(lost[run.name]) + 1, "lost": lost[run.name]}
     finally:
         if started:
             ray.shutdown()
