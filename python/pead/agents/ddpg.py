@@ -7,19 +7,17 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F_nn
 
 from pead.agents.nets import Actor, Critic
-from pead.agents.registry import Algo, StagePolicy, deterministic_policy
+from pead.agents.registry import off_policy
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
-from pead.learn.rundir import RunSettings
-from pead.learn.settings import RunSeeds, TrainConfig, run_seeds
+from pead.learn.settings import RunSeeds, run_seeds
 
 __all__ = ["ALGO", "DDPGAgent", "DDPGConfig", "train"]
 
@@ -170,19 +168,6 @@ class DDPGAgent:
         self._make_optimizers()
 
 
-def train(tc: TrainConfig, cfg: DDPGConfig | None = None, resume: bool = False) -> list[dict]:
-    """Trains DDPG through ``tc``'s stages; returns the per-episode rows (also progress.csv).
-    With ``resume`` it continues the run in ``tc.out`` from its last checkpoint, bit-identically
-    (the loop is ``pead.learn.offpolicy.train``)."""
-    c = cfg or DDPGConfig()
-    return offpolicy.train(tc, ALGO.name, c, resume,
-                           lambda dim, bound, seeds, device: DDPGAgent(12, dim, bound, c, seeds, device=device), "DDPG")
-
-
-def policy_from_checkpoint(settings: RunSettings, state: dict[str, Any] | None, act_dim: int,
-                           bound: float) -> StagePolicy:
-    """The deterministic actor of a run (``state`` None: its initial networks, from its seed)."""
-    return deterministic_policy(lambda cfg: DDPGAgent(12, act_dim, bound, cfg, settings.train.seed), ALGO, settings, state)
-
-
-ALGO = Algo("ddpg", DDPGConfig, train, policy_from_checkpoint, DDPGAgent.extend)
+ALGO = off_policy("ddpg", DDPGConfig, DDPGAgent, "DDPG")
+#: ``ALGO.train``: trains DDPG through a run's stages (``pead.learn.offpolicy.train``).
+train = ALGO.train

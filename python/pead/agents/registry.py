@@ -162,3 +162,31 @@ class Algo:
             self.config(overrides)  # an unknown name is a ConfigError naming it
             cfg = replace(cfg, **overrides)
         return cfg
+
+
+#: Observation size of every learner's networks (``pead._native.VecSim``'s 12 features).
+OBS_DIM = 12
+
+
+def off_policy(name: str, config_cls: type, agent_cls: Any, title: str) -> Algo:
+    """The registry entry of an off-policy learner, whose file defines only its config and its
+    agent ``agent_cls(obs_dim, act_dim, bound, cfg, seed, device=…)``: training is the shared
+    loop (``pead.learn.offpolicy.train``), the policy of a run is the agent's deterministic
+    action, and ``extend`` is the agent's. ``title`` names the learner on the reward plot."""
+    from pead.learn import offpolicy
+
+    def train(tc: TrainConfig, cfg: Any = None, resume: bool = False) -> list[dict[str, Any]]:
+        c = cfg or config_cls()
+        return offpolicy.train(tc, name, c, resume,
+                               lambda dim, bound, seeds, device: agent_cls(OBS_DIM, dim, bound, c, seeds, device=device),
+                               title)
+
+    def policy_from_checkpoint(settings: RunSettings, state: "dict[str, Any] | None", act_dim: int,
+                               bound: float) -> StagePolicy:
+        return deterministic_policy(lambda cfg: agent_cls(OBS_DIM, act_dim, bound, cfg, settings.train.seed),
+                                    algo, settings, state)
+
+    train.__doc__ = (f"Trains {title} through ``tc``'s stages; returns the per-episode rows (also progress.csv). "
+                     "With ``resume`` it continues the run in ``tc.out`` from its last checkpoint, bit-identically.")
+    algo = Algo(name, config_cls, train, policy_from_checkpoint, agent_cls.extend)
+    return algo

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import torch
@@ -19,12 +18,11 @@ import torch.nn.functional as F_nn
 from torch import nn
 
 from pead.agents.nets import Critic, ObsScale
-from pead.agents.registry import Algo, StagePolicy, deterministic_policy
+from pead.agents.registry import off_policy
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
-from pead.learn.rundir import RunSettings
-from pead.learn.settings import RunSeeds, TrainConfig, run_seeds
+from pead.learn.settings import RunSeeds, run_seeds
 from pead.learn.twinq import TwinQ
 
 __all__ = ["ALGO", "SACAgent", "SACConfig", "SquashedGaussianActor", "train"]
@@ -216,18 +214,6 @@ class SACAgent:
         self._make_optimizers()
 
 
-def train(tc: TrainConfig, cfg: SACConfig | None = None, resume: bool = False) -> list[dict]:
-    """Trains SAC through ``tc``'s stages; returns the per-episode rows (also progress.csv).
-    With ``resume`` it continues the run in ``tc.out`` from its last checkpoint, bit-identically."""
-    c = cfg or SACConfig()
-    return offpolicy.train(tc, ALGO.name, c, resume,
-                           lambda dim, bound, seeds, device: SACAgent(12, dim, bound, c, seeds, device), "SAC")
-
-
-def policy_from_checkpoint(settings: RunSettings, state: dict[str, Any] | None, act_dim: int,
-                           bound: float) -> StagePolicy:
-    """The mean action bound·tanh(mu(s)) of a run (``state`` None: its initial networks)."""
-    return deterministic_policy(lambda cfg: SACAgent(12, act_dim, bound, cfg, settings.train.seed), ALGO, settings, state)
-
-
-ALGO = Algo("sac", SACConfig, train, policy_from_checkpoint, SACAgent.extend)
+ALGO = off_policy("sac", SACConfig, SACAgent, "SAC")
+#: ``ALGO.train``: trains SAC through a run's stages (``pead.learn.offpolicy.train``).
+train = ALGO.train

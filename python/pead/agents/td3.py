@@ -11,18 +11,16 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import torch
 
 from pead.agents.nets import Actor, Critic
-from pead.agents.registry import Algo, StagePolicy, deterministic_policy
+from pead.agents.registry import off_policy
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
-from pead.learn.rundir import RunSettings
-from pead.learn.settings import RunSeeds, TrainConfig, run_seeds
+from pead.learn.settings import RunSeeds, run_seeds
 from pead.learn.twinq import TwinQ
 
 __all__ = ["ALGO", "TD3Agent", "TD3Config", "train"]
@@ -173,18 +171,6 @@ class TD3Agent:
         self._make_optimizers()
 
 
-def train(tc: TrainConfig, cfg: TD3Config | None = None, resume: bool = False) -> list[dict]:
-    """Trains TD3 through ``tc``'s stages; returns the per-episode rows (also progress.csv).
-    With ``resume`` it continues the run in ``tc.out`` from its last checkpoint, bit-identically."""
-    c = cfg or TD3Config()
-    return offpolicy.train(tc, ALGO.name, c, resume,
-                           lambda dim, bound, seeds, device: TD3Agent(12, dim, bound, c, seeds, device), "TD3")
-
-
-def policy_from_checkpoint(settings: RunSettings, state: dict[str, Any] | None, act_dim: int,
-                           bound: float) -> StagePolicy:
-    """The deterministic actor of a run (``state`` None: its initial networks, from its seed)."""
-    return deterministic_policy(lambda cfg: TD3Agent(12, act_dim, bound, cfg, settings.train.seed), ALGO, settings, state)
-
-
-ALGO = Algo("td3", TD3Config, train, policy_from_checkpoint, TD3Agent.extend)
+ALGO = off_policy("td3", TD3Config, TD3Agent, "TD3")
+#: ``ALGO.train``: trains TD3 through a run's stages (``pead.learn.offpolicy.train``).
+train = ALGO.train
