@@ -40,9 +40,10 @@ def test_welch_worked_example_at_2_3_standard_errors_is_a_tie():
     assert w.diff == pytest.approx(1.5) and w.t == pytest.approx(t) and w.df == pytest.approx(3.0)
     assert w.p == pytest.approx(t_sf_3(t), rel=1e-9) and w.p == pytest.approx(0.05136, abs=1e-5)
     assert w.p_against == pytest.approx(1 - w.p) and not w.paired
-    # Two-sided 95 % interval: 1.5 ± t(0.975, 3 df) · SE, t(0.975, 3) = 3.1824 from the table.
+    # Two-sided 90 % interval: 1.5 ± t(0.95, 3 df) · SE, t(0.95, 3) = 2.3534 from the table. It
+    # reaches below 0, as the verdict (a tie) says.
     se = math.sqrt(5 / 12)
-    assert w.ci == pytest.approx((1.5 - 3.1824 * se, 1.5 + 3.1824 * se), abs=1e-3)
+    assert w.ci == pytest.approx((1.5 - 2.3534 * se, 1.5 + 2.3534 * se), abs=1e-3) and w.ci[0] < 0
     # 2.3 SE: "holds" under 0.2's 2-SE rule, a tie under the test (p just above 0.05).
     assert t > 2 and w.verdict == "tie (within noise)"
 
@@ -70,9 +71,9 @@ def test_paired_worked_example():
     assert p.paired and p.diff == pytest.approx(1.4) and p.t == pytest.approx(t) and p.df == 4
     assert p.p == pytest.approx(t_sf_4(t), rel=1e-9) and p.p == pytest.approx(0.0258, abs=1e-4)
     assert p.verdict == "holds"
-    # Its two-sided interval (t(0.975, 4) = 2.7764) reaches below 0: the test is one-sided.
+    # Its two-sided 90 % interval (t(0.95, 4) = 2.1318) lies above 0, as the verdict (holds) says.
     se = math.sqrt(1.3 / 5)
-    assert p.ci == pytest.approx((1.4 - 2.7764 * se, 1.4 + 2.7764 * se), abs=1e-3) and p.ci[0] < 0
+    assert p.ci == pytest.approx((1.4 - 2.1318 * se, 1.4 + 2.1318 * se), abs=1e-3) and p.ci[0] > 0
     # Unpaired (Welch) on the same seeds: variances 1.2 and 1.3, SE² = 2.5/5, df ≈ 8.
     w = welch(a, b)
     assert w.t == pytest.approx(1.4 / math.sqrt(0.5))

@@ -391,7 +391,7 @@ def _markdown(sweep_dir: Path, groups: dict[GroupKey, Group], fixed: dict[Task, 
         lines.append(f"| {key.algo} | {key.task.label} | {key.label} | {groups[key].seeds} | "
                      + " | ".join(v.describe() for v in scores.values()) + " |")
     lines += ["", "## Claims", "",
-              "| claim | metric | values | difference [95 % CI]; t-test | P(improvement) [95 % CI] | verdict |",
+              "| claim | metric | values | difference [90 % CI]; t-test | P(improvement) [95 % CI] | verdict |",
               "|---|---|---|---|---|---|"]
     cell = lambda text: text.replace("|", "\\|")  # noqa: E731
     lines += [f"| {cell(c['claim'])} | {cell(c['metric'])} | {cell(c['values'])} | {c['difference']} | "
@@ -403,7 +403,8 @@ def _markdown(sweep_dir: Path, groups: dict[GroupKey, Group], fixed: dict[Task, 
               "seeds (Welch's t-test, Welch–Satterthwaite df); the test-episode claims pair seeds that share test "
               "episodes, and the force and corner claims pair each seed's run with fixed K̂ on that run's own test "
               "episodes (paired t-test). Differences are means, signed so that + is the claimed direction; their "
-              "95 % interval is two-sided, so a claim with 0.025 ≤ p < 0.05 holds with an interval that reaches 0. "
+              "90 % interval is two-sided, its end on the claimed side the one-sided test's 95 % bound: a claim holds exactly "
+              "when its interval lies above 0. "
               "P(improvement) is the chance that a seed of the group claimed better beats a seed of the other "
               f"(rliable; ties count half), with a stratified-bootstrap interval ({REPS} draws, seed {SEED}).", ""]
     return "\n".join(lines)

@@ -22,8 +22,9 @@ spread and different values the difference is exact, and it holds or fails by it
 with a NaN metric are left out; fewer than two seeds a side (pairs, when paired) is *n/a*.
 
 Each verdict carries the difference of means (signed so that + is the claimed direction), its
-two-sided 95 % confidence interval, t, df and the one-sided p. The interval is two-sided while
-the test is one-sided: a verdict with 0.025 ≤ p < 0.05 holds with an interval that reaches 0.
+two-sided 90 % confidence interval (``DIFF_CONFIDENCE`` = 1 − 2α), t, df and the one-sided p.
+Its end on the claimed side is the one-sided 95 % bound, so the interval and the verdict always
+agree: a claim holds exactly when its interval lies above 0, and fails exactly when it lies below.
 
 **Aggregate scores** (rliable, ``rliable.library.get_interval_estimates``): per group the IQM
 (``rliable.metrics.aggregate_iqm``: scipy's 25 % trimmed mean, which cuts ⌊n/4⌋ seeds at each
@@ -53,6 +54,8 @@ from rliable import metrics as rlm
 
 ALPHA = 0.05
 CONFIDENCE = 0.95
+#: The t-test intervals: two-sided 1 − 2α, whose claimed-side end is the one-sided test's bound.
+DIFF_CONFIDENCE = 1 - 2 * ALPHA
 REPS = 2000
 SEED = 0
 
@@ -137,7 +140,7 @@ def _test(run: Callable[[str], Any], diff: float, no_spread: bool, sign: float, 
     with warnings.catch_warnings():  # nearly equal seeds: scipy warns of precision loss, the test stands
         warnings.simplefilter("ignore", RuntimeWarning)
         two = run("two-sided")
-        lo, hi = (float(v) for v in two.confidence_interval(CONFIDENCE))
+        lo, hi = (float(v) for v in two.confidence_interval(DIFF_CONFIDENCE))
         p, p_against = float(run(claimed).pvalue), float(run(opposite).pvalue)
     ci = (lo, hi) if sign > 0 else (-hi, -lo)
     return Comparison(d, ci, sign * float(two.statistic), float(two.df), p, p_against, is_paired, n)
