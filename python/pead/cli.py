@@ -288,7 +288,7 @@ def _tune(args: argparse.Namespace) -> int:
     workers = args.workers or max(1, (os.cpu_count() or 1) // (len(seeds) * max(1, args.threads)))
     spec = TuneSpec(args.algo, out, args.budget, args.episodes, args.mode, args.extend_at, args.preset, args.env,
                     seeds, args.eval_episodes, args.num_envs, args.threads, args.report_every, args.storage,
-                    args.study_name, workers, args.seed).check()
+                    args.study_name, workers, args.seed, args.engine, args.address or "", args.trial_storage).check()
     _writable(out, "--out", directory=True)
     res = tune(spec, args.write_profile)
     return 0 if res.best_number is not None else 1
@@ -383,6 +383,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="trials run at once by this process (default: cores // (seeds × threads)); "
                          "more processes or machines may share the study through --storage")
     tu.add_argument("--seed", type=int, default=0, help="sampler seed (default: 0)")
+    tu.add_argument("--engine", default="local", choices=["local", "ray"],
+                    help="trial runs as local processes, or as Ray tasks on any node (default: local)")
+    tu.add_argument("--address", default="", help="Ray cluster address (default: a local Ray)")
+    tu.add_argument("--trial-storage", default="", metavar="URI",
+                    help="Ray: where trial runs live, a path or a storage URI such as s3://bucket/tune "
+                         "(default: OUT; docs/scaling.md)")
     tu.add_argument("--out", default="", help="search directory: tune.db, trials/N/sSEED, profile.toml "
                                               "(default: runs/tune-ALGO)")
     tu.add_argument("--write-profile", action="store_true",

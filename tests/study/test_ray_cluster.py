@@ -3,7 +3,7 @@ directory: each trains in its own scratch directory (``PEAD_SCRATCH/NODE``) and 
 is the only place they share. A node lost mid-sweep costs nothing: its run is retried from its
 last synced checkpoint and ends bit for bit where a clean local-engine run of the same spec
 does. `pead sweep --storage` and `pead report` take a path, a ``file://`` URI and (for the
-report) ``memory://``."""
+report) ``memory://``; `pead tune --engine ray` trains its trials as tasks at a storage URI."""
 
 import json
 import os
@@ -76,6 +76,20 @@ def test_sweep_and_report_on_a_cluster_with_path_storage(cluster, tmp_path, caps
     assert "2 runs done, 0 failed" in capsys.readouterr().out
     assert len(list(store.glob(f"runs/*/{RunDir.SUMMARY}"))) == 2
     assert main(["report", str(store)]) == 0 and (store / "report" / "report.md").is_file()
+
+
+def test_tune_trials_run_as_ray_tasks_and_score_as_local_ones(cluster, tmp_path, capsys):
+    tiny = ["--algo", "ddpg", "--episodes", "2", "--mode", "3d", "--num-envs", "2", "--threads", "1", "--seeds", "0",
+            "--eval-episodes", "2", "--workers", "2", "--budget", "2"]
+    store = tmp_path / "trials"
+    assert main(["tune", *tiny, "--out", str(tmp_path / "ray"), "--engine", "ray", "--address", cluster.address,
+                 "--trial-storage", f"file://{store}"]) == 0
+    assert "budget 2, 2 complete, 0 pruned, 0 failed" in capsys.readouterr().out
+    assert len(list(store.glob(f"trials/*/s0/{RunDir.SUMMARY}"))) == 2, "trial runs live at the trial storage"
+    assert main(["tune", *tiny, "--out", str(tmp_path / "local")]) == 0
+    for n in (0, 1):  # the same trials, scored the same, bit for bit
+        ours, theirs = (RunDir(tmp_path / e / "trials" / str(n) / "s0") for e in ("ray", "local"))
+        assert ours.summary().eval == theirs.summary().eval and progress_rows(ours.path) == progress_rows(theirs.path)
 
 
 @pytest.mark.timeout(150)

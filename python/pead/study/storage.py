@@ -22,6 +22,7 @@ import socket
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -30,6 +31,9 @@ from pead.learn.rundir import RunDir
 
 #: Seconds between looks at a training run's checkpoint (a sync follows each new one).
 POLL_S = 0.2
+#: Seconds between syncs of a training run's progress.csv alone, between checkpoints (what
+#: ``pead tune``'s pruner reads on Ray).
+PROGRESS_S = 2.0
 #: In-process filesystems: no other process (a worker, a Ray task) sees what they hold.
 PROCESS_LOCAL = frozenset({"memory"})
 
@@ -147,6 +151,16 @@ class Storage:
         return sorted(p[len(base) + 1:] for p in (str(f).rstrip("/") for f in found)
                       if p.startswith(base + "/") and not p.endswith(".tmp"))
 
+    def get(self, rel: str, local: Path) -> bool:
+        """Downloads one file, replacing ``local`` whole; False if the storage has none."""
+        try:
+            with self.fs.open(self.path(rel), "rb") as src, open(local.with_name(local.name + ".tmp"), "wb") as dst:
+                shutil.copyfileobj(src, dst, 1 << 20)
+        except FileNotFoundError:
+            return False
+        os.replace(local.with_name(local.name + ".tmp"), local)
+        return True
+
     def pull(self, rel: str, local: Path) -> int:
         """Downloads the files under ``rel`` into ``local``; returns how many."""
         names = self.files(rel)
@@ -211,25 +225,34 @@ class _Syncer:
         """Takes the files there now (just pulled) as pushed."""
         self._pushed = {name: stamp for name in self._names() if (stamp := self._stamp(name)) is not None}
 
-    def push(self) -> None:
+    def _put(self, name: str) -> None:
+        stamp = self._stamp(name)
+        if stamp is not None and self._pushed.get(name) != stamp:
+            try:
+                self.storage.put(self.local / name, f"{self.rel}/{name}")
+            except FileNotFoundError:  # replaced between the look and the copy: the next push has it
+                return
+            self._pushed[name] = stamp
+
+    def push(self, only: str = "") -> None:
+        """Pushes every changed file (or only the file ``only``)."""
         with self._lock:
             last = (RunDir.CHECKPOINT, RunDir.SUMMARY)
-            names = self._names()
+            names = [only] if only else self._names()
             for name in [n for n in names if n not in last] + [n for n in last if n in names]:
-                stamp = self._stamp(name)
-                if stamp is not None and self._pushed.get(name) != stamp:
-                    try:
-                        self.storage.put(self.local / name, f"{self.rel}/{name}")
-                    except FileNotFoundError:  # replaced between the listing and the copy
-                        continue
-                    self._pushed[name] = stamp
+                self._put(name)
 
     def watch(self, stop: threading.Event) -> None:
-        """Pushes after every new checkpoint, until ``stop``."""
+        """Pushes after every new checkpoint, and progress.csv every ``PROGRESS_S``, until ``stop``."""
+        last = time.monotonic()
         while not stop.wait(POLL_S):
             now = self._stamp(RunDir.CHECKPOINT)
             if now is not None and now != self._pushed.get(RunDir.CHECKPOINT):
                 self.push()
+                last = time.monotonic()
+            elif time.monotonic() - last > PROGRESS_S:
+                self.push(only=RunDir.PROGRESS)
+                last = time.monotonic()
 
 
 @contextlib.contextmanager
