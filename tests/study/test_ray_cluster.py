@@ -93,7 +93,8 @@ def test_tune_trials_run_as_ray_tasks_and_score_as_local_ones(cluster, tmp_path,
 
 
 @pytest.mark.timeout(150)
-def test_a_node_lost_mid_sweep_loses_no_run_and_changes_no_result(cluster, tmp_path, capsys):
+def test_a_node_lost_mid_sweep_loses_no_run_and_changes_no_result(cluster, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("PEAD_CACHE", str(tmp_path / "cache"))  # where `pead report URI` copies the sweep
     spec, uri = _spec(tmp_path), f"file://{tmp_path / 'store'}"
     worker = next(n for n in cluster.list_all_nodes() if n is not cluster.head_node)
     on_worker = cluster.scratch / f"node-{worker.node_id[:12]}"
@@ -134,6 +135,7 @@ def test_a_node_lost_mid_sweep_loses_no_run_and_changes_no_result(cluster, tmp_p
     relaunch = []
     sweep(spec, uri, "ray", log=relaunch.append)
     assert "2 runs, 2 finished, 0 to run" in relaunch[0]
+    assert json.loads(store.read_text("sweep.json"))["outcomes"][lost]["attempts"] == 2, "kept by the relaunch"
     memory = Storage("memory://pead-cluster-test")
     for p in sorted(mirror.rglob("*")):
         if p.is_file():
@@ -142,4 +144,3 @@ def test_a_node_lost_mid_sweep_loses_no_run_and_changes_no_result(cluster, tmp_p
     for where in (uri, memory.location):
         assert main(["report", where]) == 0
         assert "| ddpg |" in capsys.readouterr().out
-    print("\n".join(logs))

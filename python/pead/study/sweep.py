@@ -213,8 +213,9 @@ def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", w
     else:
         store.check_shared(f"{engine} workers")
     location = str(store.local) if store.local is not None else store.location
-    head = {"name": name, "spec": str(spec_path), "overrides": overrides or {},
+    head: dict[str, Any] = {"name": name, "spec": str(spec_path), "overrides": overrides or {},
             "runs": [{"name": r.name, "algo": r.algo, "train": r.train, "hyper": r.hyper} for r in runs]}
+    head["outcomes"] = _outcomes(store)  # earlier launches': what this one runs again is replaced
     store.write_text("sweep.json", json.dumps(head, indent=2))
     todo = [r for r in runs if not store.finished(r.name)]
     threads = max(int(r.train.get("threads", TRAIN_FIELDS["threads"].default)) for r in runs)
@@ -225,8 +226,8 @@ def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", w
     if engine == "local":
         outcomes = list(_local(todo, location, workers, log))
     elif engine == "ray":
-        outcomes = list(_ray(todo, os.path.abspath(location) if store.local is not None else location, threads, address,
-                             max_retries, log))
+        where = os.path.abspath(location) if store.local is not None else location  # the same on every node
+        outcomes = list(_ray(todo, where, threads, address, max_retries, log))
     else:
         raise ConfigError(f"invalid config: engine `{engine}` (use local or ray)")
     results = [res for res, _ in outcomes]
@@ -235,11 +236,19 @@ def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", w
             log(f"run {res['name']} failed after {outcome['attempts']} attempt(s):\n{res['error']}")
         elif outcome["lost"]:
             log(f"run {res['name']} done after {outcome['attempts']} attempts (lost: {'; '.join(outcome['lost'])})")
-    head["outcomes"] = {res["name"]: {"status": "failed" if "error" in res else "done", **outcome,
+    head["outcomes"] |= {res["name"]: {"status": "failed" if "error" in res else "done", **outcome,
                                       **({"cause": res["error"]} if "error" in res else {})}
                         for res, outcome in outcomes}
     store.write_text("sweep.json", json.dumps(head, indent=2))
     return results
+
+
+def _outcomes(store: Storage) -> dict[str, Any]:
+    """The per-run outcomes an earlier launch wrote to sweep.json (none if it wrote none)."""
+    try:
+        return dict(json.loads(store.read_text("sweep.json")).get("outcomes", {}))
+    except (OSError, ValueError, AttributeError, TypeError):  # none yet, or not ours: start afresh
+        return {}
 
 
 def _line(res: dict[str, Any]) -> str:
