@@ -95,3 +95,39 @@ def test_storage_workers_cannot_reach_or_no_filesystem_serves_is_an_error(tmp_pa
 
 def test_the_watcher_polls_often_enough_for_tiny_runs():
     assert storage_module.POLL_S <= 0.5
+
+
+def test_a_scheme_fsspec_cannot_serve_goes_through_pyarrow(tmp_path, monkeypatch):
+    pytest.importorskip("pyarrow.fs")
+    import fsspec
+
+    def no_package(uri):
+        raise ImportError("Install s3fs to access S3")  # as fsspec says for s3:// without s3fs
+
+    monkeypatch.setattr(fsspec.core, "url_to_fs", no_package)
+    store = Storage(f"file://{tmp_path / 'store'}")  # pyarrow's LocalFileSystem stands in for its S3
+    assert type(store.fs).__name__ == "ArrowFSWrapper"
+    (tmp_path / "a.txt").write_text("a")
+    store.put(tmp_path / "a.txt", "runs/r/a.txt")
+    store.write_text("sweep.json", "{}")
+    assert store.files("runs") == ["r/a.txt"] and store.read_text("sweep.json") == "{}"
+    assert store.pull("runs/r", tmp_path / "back") == 1 and (tmp_path / "back" / "a.txt").read_text() == "a"
+
+
+def test_a_local_sweep_at_a_uri_trains_in_scratch_and_a_relaunch_resumes_from_the_storage(tmp_path, monkeypatch):
+    monkeypatch.setenv("PEAD_SCRATCH", str(tmp_path / "scratch"))
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[base]\nepisodes = 4\nmode = "3d"\nnum_envs = 2\nthreads = 1\neval_episodes = 2\n'
+                    'checkpoint_every = 2\n[[grid]]\nseed = 0\n')
+    uri, store = f"file://{tmp_path / 'store'}", tmp_path / "store"
+    (res,) = sweep(spec, uri, workers=1, log=lambda *_: None)
+    run = store / "runs" / res["name"]
+    assert RunDir(run).is_finished() and not list((tmp_path / "scratch").rglob(RunDir.CHECKPOINT))
+    before = (run / RunDir.PROGRESS).read_text()
+    (run / RunDir.SUMMARY).unlink()  # as if lost after training, before the summary was synced
+    logs = []
+    sweep(spec, uri, workers=1, log=logs.append)
+    assert "0 finished, 1 to run" in logs[0]
+    assert (run / RunDir.PROGRESS).read_text() == before, \
+        "resumed from the stored checkpoint: its episodes, wall times included, as they were"
+    assert json.loads((store / "sweep.json").read_text())["outcomes"][res["name"]]["status"] == "done"

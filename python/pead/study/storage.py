@@ -2,11 +2,11 @@
 
 A sweep's location is a local path (the default: runs write there in place, as they always
 have) or a URI of any fsspec filesystem (``file://``, ``s3://``, ``gs://``, ``memory://`` …;
-``pyarrow.fs`` serves the schemes fsspec has no package for, such as ``s3://`` without s3fs,
-as Ray Tune's ``storage_path`` does). With a URI, a worker trains in a local scratch copy of
-the run directory (``scratch_dir``) and syncs it to the URI at every checkpoint and at the
-end, ``summary.json`` last, so the storage never holds a summary without the files it
-describes. A retried run, on any node, starts from the synced copy and resumes from its last
+where installed, ``pyarrow.fs`` serves the schemes fsspec has no package for, such as
+``s3://`` without s3fs, as for Ray Tune's ``storage_path``). With a URI, a worker trains in a
+local scratch copy of the run directory (``scratch_dir``) and syncs it to the URI at every
+checkpoint (and progress.csv every ``PROGRESS_S`` between them) and at the end,
+``summary.json`` last, so the storage never holds a summary without the files it describes. A retried run, on any node, starts from the synced copy and resumes from its last
 checkpoint (``pead.learn.run.Run``), bit-identically. ``mirror`` brings a stored sweep back
 for ``pead report``.
 
@@ -51,7 +51,7 @@ def _filesystem(uri: str) -> tuple[Any, str]:
     try:
         return fsspec.core.url_to_fs(uri)
     except (ImportError, ValueError) as e:
-        try:  # pyarrow (which Ray brings) has S3, GCS and HDFS without fsspec's extra packages
+        try:  # pyarrow (ray[data], ray[tune]) has S3, GCS and HDFS without fsspec's extra packages
             import pyarrow.fs
             from fsspec.implementations.arrow import ArrowFSWrapper
 

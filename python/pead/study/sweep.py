@@ -206,7 +206,7 @@ def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", w
     and what stopped the others."""
     name, runs = load_spec(spec_path, overrides)
     if max_retries < 0:
-        raise ConfigError(f"invalid config: max_retries must be >= 0, got {max_retries}")
+        raise ConfigError(f"invalid config: max_retries (--max-retries) must be at least 0, got {max_retries}")
     store = Storage(sweep_dir)
     if store.local is not None:
         (store.local / "runs").mkdir(parents=True, exist_ok=True)
