@@ -226,9 +226,8 @@ def _with_profile(overrides: dict[str, Any], profile: str | None) -> dict[str, A
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from pead.study.sweep import load_spec, sweep
-
     from pead.study.storage import is_uri
+    from pead.study.sweep import load_spec, sweep
 
     overrides = _with_profile(_overrides(args.set), args.profile)
     load_spec(args.spec, overrides)  # a bad spec fails before any directory is made
@@ -245,7 +244,6 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _report_cmd(args: argparse.Namespace) -> int:
     from pead.study.report import report
-
     from pead.study.storage import Storage
 
     out = report(Storage(args.sweep_dir).mirror())  # a URI: a local copy of its runs

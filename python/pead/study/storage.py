@@ -23,6 +23,7 @@ import sys
 import tempfile
 import threading
 import time
+import uuid
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -59,6 +60,11 @@ def _filesystem(uri: str) -> tuple[Any, str]:
             return ArrowFSWrapper(fs), root
         except Exception:
             raise ConfigError(f"storage {uri}: no filesystem for it ({e})") from None
+
+
+def _tmp(rel: str) -> str:
+    # Unique: a worker taken for lost may still be writing while its retry writes the same file.
+    return f"{rel}.{uuid.uuid4().hex[:8]}.tmp"
 
 
 class Storage:
@@ -129,18 +135,20 @@ class Storage:
             os.replace(tmp, self.local / rel)
             return
         self._makedirs(rel)
-        with self.fs.open(self.path(rel + ".tmp"), "w") as fh:
+        tmp = _tmp(rel)
+        with self.fs.open(self.path(tmp), "w") as fh:
             fh.write(text)
-        self.fs.mv(self.path(rel + ".tmp"), self.path(rel))
+        self.fs.mv(self.path(tmp), self.path(rel))
 
     def put(self, local: Path, rel: str) -> None:
         """Uploads one file, read from one open handle (the copy is of one version even if the
         trainer replaces the file meanwhile) through a temporary name (never half a file)."""
+        tmp = _tmp(rel)
         with open(local, "rb") as src:
             self._makedirs(rel)
-            with self.fs.open(self.path(rel + ".tmp"), "wb") as dst:
+            with self.fs.open(self.path(tmp), "wb") as dst:
                 shutil.copyfileobj(src, dst, 1 << 20)
-        self.fs.mv(self.path(rel + ".tmp"), self.path(rel))
+        self.fs.mv(self.path(tmp), self.path(rel))
 
     def files(self, rel: str) -> list[str]:
         """Every file under ``rel`` (relative to it), temporaries excluded."""
@@ -166,8 +174,7 @@ class Storage:
         names = self.files(rel)
         for name in names:
             (local / name).parent.mkdir(parents=True, exist_ok=True)
-            with self.fs.open(self.path(f"{rel}/{name}"), "rb") as src, open(local / name, "wb") as dst:
-                shutil.copyfileobj(src, dst, 1 << 20)
+            self.get(f"{rel}/{name}", local / name)
         return len(names)
 
     def mirror(self, cache: str | Path | None = None) -> Path:
