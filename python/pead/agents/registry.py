@@ -20,6 +20,7 @@ import numpy as np
 
 from pead import _toml as tomllib
 from pead.errors import ConfigError
+from pead.learn import offpolicy
 from pead.learn.rundir import RunSettings
 from pead.learn.settings import PROFILES, TrainConfig
 
@@ -173,8 +174,6 @@ def off_policy(name: str, config_cls: type, agent_cls: Any, title: str) -> Algo:
     agent ``agent_cls(obs_dim, act_dim, bound, cfg, seed, device=…)``: training is the shared
     loop (``pead.learn.offpolicy.train``), the policy of a run is the agent's deterministic
     action, and ``extend`` is the agent's. ``title`` names the learner on the reward plot."""
-    from pead.learn import offpolicy
-
     def train(tc: TrainConfig, cfg: Any = None, resume: bool = False) -> list[dict[str, Any]]:
         c = cfg or config_cls()
         return offpolicy.train(tc, name, c, resume,
