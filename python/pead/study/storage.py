@@ -130,9 +130,9 @@ class Storage:
         """Writes a file whole: a reader sees the old one or the new one."""
         if self.local is not None:
             (self.local / rel).parent.mkdir(parents=True, exist_ok=True)
-            tmp = self.local / (rel + ".tmp")
-            tmp.write_text(text)
-            os.replace(tmp, self.local / rel)
+            staged = self.local / (rel + ".tmp")
+            staged.write_text(text)
+            os.replace(staged, self.local / rel)
             return
         self._makedirs(rel)
         tmp = _tmp(rel)
