@@ -28,10 +28,13 @@ How a search runs:
   last checkpoint, bit-identically, as ``pead train --resume`` does.
 
 Everything a trial's process needs is plain values (``score_run``), and the driver reads only
-run directories and the study. With ``engine="ray"`` the trial runs are Ray tasks on any node
-(``_RayTrials``), living at a storage URI (``trial_storage``, ``pead.study.storage``) from
-which the driver copies their progress and summaries; the driver still asks and tells, and
-several drivers can still share one study (docs/scaling.md)."""
+run directories and the study. Trial runs start through an engine with the face of a
+``multiprocessing`` context (``Process(target, args, name)``, a run with start, exitcode,
+terminate, kill and join): ``engine="local"`` is one (``_processes``); ``engine="ray"`` is
+``pead.study.tune_ray.RayTrials``, whose runs are Ray tasks on any node, living at a storage
+URI (``trial_storage``, ``pead.study.storage``) from which the driver copies their progress and
+summaries (``RayRun.refresh``). The driver still asks and tells, and several drivers can still
+share one study (docs/scaling.md)."""
 
 from __future__ import annotations
 
@@ -57,7 +60,8 @@ from pead.errors import ConfigError
 from pead.learn.rundir import RunDir, RunSummary, final_reward
 from pead.learn.settings import TrainConfig, tuning_seeds
 from pead.study.evaluation import load_policy, run_episodes
-from pead.study.storage import Storage, synced_run
+from pead.study.storage import Storage
+from pead.study.tune_ray import RayRun, RayTrials
 
 
 class LogUniform(NamedTuple):
@@ -149,7 +153,8 @@ ASK_GRACE_S = 5.0
 HEARTBEAT_S = 30.0
 #: Seconds between reads of the running trials' progress.
 POLL_S = 0.5
-#: A trial killed with its driver is run again at most this many times.
+#: A trial killed with its driver is run again at most this many times (and, on Ray, a trial run
+#: lost with its worker or node: ``pead.study.tune_ray``).
 MAX_RETRIES = 3
 #: A search stops after this many trials in a row whose runs failed (a bug, not a bad trial).
 MAX_FAILED_IN_A_ROW = 3
@@ -221,7 +226,7 @@ class TuneSpec:
     seed: int = 0
     """Sampler seed."""
     engine: str = "local"
-    """Where trial runs train: "local" processes, or "ray" tasks (``_RayTrials``)."""
+    """Where trial runs train: "local" processes, or "ray" tasks (``pead.study.tune_ray``)."""
     address: str = ""
     """Ray cluster address (default: a local Ray, or the cluster this process runs on)."""
     trial_storage: str = ""
@@ -304,7 +309,8 @@ def score_run(algo: str, train: dict[str, Any], hyper: dict[str, Any], eval_epis
     """One trial run, in its own process: trains it through ``Algo.train`` (continuing from its
     checkpoint if it has one), then runs the policy on its tuning seeds and writes summary.json.
     Exits when ``parent`` (the driver) is gone, so a killed search leaves no orphan training.
-    ``parent`` None: a Ray task, which Ray stops and whose output Ray keeps."""
+    ``parent`` None: a Ray task (``pead.study.tune_ray.score_stored``), which Ray stops and whose
+    output Ray keeps."""
     rd = RunDir(train["out"])
     rd.path.mkdir(parents=True, exist_ok=True)
     if parent is not None:
@@ -326,98 +332,6 @@ def score_run(algo: str, train: dict[str, Any], hyper: dict[str, Any], eval_epis
                                 final_reward([r["reward"] for r in rows]), rows[-1]["wall_time_s"],
                                 rows[-1]["opt_time_s"], rows[-1]["extension_time_s"],
                                 {"seeds": "tuning", "seed": seeds.start, "held_out": {"trained": res}}))
-
-
-def score_stored(location: str, rel: str, algo: str, train: dict[str, Any], hyper: dict[str, Any],
-                 eval_episodes: int) -> None:
-    """``score_run`` as a Ray task: the run ``rel`` of the trial storage ``location`` trains in a
-    scratch copy synced there (``pead.study.storage.synced_run``), from its last synced checkpoint."""
-    with synced_run(Storage(location), rel) as path:
-        score_run(algo, {**train, "out": str(path)}, hyper, eval_episodes, None)
-
-
-class _RayRun:
-    """A trial run as a Ray task, with the face of the ``multiprocessing.Process`` that ``_Live``
-    drives (start, exitcode, terminate, kill, join). Its progress.csv and summary.json are copied
-    from the trial storage into its local run directory, which the driver reads. A run lost with
-    its worker or node is submitted again, up to ``MAX_RETRIES`` times: it continues from its last
-    synced checkpoint."""
-
-    def __init__(self, trials: _RayTrials, args: tuple[Any, ...]) -> None:
-        algo, train, hyper, eval_episodes, _ = args
-        self.trials, self.local = trials, Path(train["out"])
-        self.rel = self.local.relative_to(trials.out).as_posix()
-        self.args = (trials.store.location, self.rel, algo, train, hyper, eval_episodes)
-        self.ref: Any = None
-        self.lost = 0
-        self._exit: int | None = None
-        self._copied = 0.0
-
-    def start(self) -> None:
-        self.ref = self.trials.task.remote(*self.args)
-
-    def refresh(self, every_s: float = 2.0) -> None:
-        """Copies the run's progress and summary from a URI storage (at most every ``every_s``)."""
-        if self.trials.store.local is None and time.time() - self._copied >= every_s:
-            self._copied = time.time()
-            self.local.mkdir(parents=True, exist_ok=True)
-            for name in (RunDir.PROGRESS, RunDir.SUMMARY):
-                self.trials.store.get(f"{self.rel}/{name}", self.local / name)
-
-    @property
-    def exitcode(self) -> int | None:
-        if self._exit is None and self.ref is not None:
-            ray = self.trials.ray
-            done, _ = ray.wait([self.ref], timeout=0)
-            if done:
-                try:
-                    ray.get(self.ref)
-                    self._exit = 0
-                except ray.exceptions.RayTaskError:  # the run failed in Python: it would again
-                    self._exit = 1
-                except ray.exceptions.RayError:  # its worker or node was lost
-                    self.lost += 1
-                    if self.lost > MAX_RETRIES:
-                        self._exit = 1
-                    else:
-                        self.start()
-                if self._exit is not None:
-                    self.refresh(0.0)
-        return self._exit
-
-    def terminate(self) -> None:
-        if self.ref is not None and self._exit is None:
-            self.trials.ray.cancel(self.ref, force=True)
-            self._exit = -signal.SIGTERM  # stopped (pruned): never taken for lost
-
-    kill = terminate
-
-    def join(self, timeout: float | None = None) -> None:
-        pass
-
-
-class _RayTrials:
-    """Where trial runs start with ``--engine ray``: ``Process`` makes a ``_RayRun``, a task
-    reserving ``threads`` CPUs on any node of the cluster; runs live at ``trial_storage``."""
-
-    def __init__(self, spec: TuneSpec) -> None:
-        try:
-            import ray
-        except ImportError:
-            raise ConfigError("--engine ray needs Ray: pip install 'pead[ray]'") from None
-        self.ray, self.out = ray, Path(spec.out)
-        self.store = Storage(spec.trial_storage or str(Path(spec.out).resolve()))
-        self.started = not ray.is_initialized()
-        if self.started:
-            ray.init(address=spec.address or None, include_dashboard=False, log_to_driver=False)
-        self.task = ray.remote(num_cpus=spec.threads, max_retries=0)(score_stored)
-
-    def Process(self, target: Any, args: tuple[Any, ...], name: str = "") -> _RayRun:  # noqa: N802
-        return _RayRun(self, args)
-
-    def close(self) -> None:
-        if self.started:
-            self.ray.shutdown()
 
 
 def _exit_with(parent: int) -> None:
@@ -466,7 +380,7 @@ class _Live:
 
     def rewards(self) -> list[np.ndarray]:
         for p in self.procs:
-            if isinstance(p, _RayRun):
+            if isinstance(p, RayRun):
                 p.refresh()
         out = []
         for rd in self.runs:
@@ -623,7 +537,8 @@ def tune(spec: TuneSpec, write_profile: bool = False, log: Any = print) -> TuneR
     c = _counts(study)
     log(f"study {spec.name} ({spec.storage_url}): budget {spec.budget}, {c['complete'] + c['pruned']} finished; "
         f"{spec.workers} at a time, each {len(spec.seeds)} run(s) of {spec.threads} thread(s); trials in {spec.out}/trials")
-    ctx = _RayTrials(spec) if spec.engine == "ray" else _processes()
+    ctx = (RayTrials(spec.out, spec.trial_storage, spec.address, spec.threads, MAX_RETRIES)
+           if spec.engine == "ray" else _processes())
     live: list[_Live] = []
     failed_in_a_row = 0
     waiting = False
@@ -675,7 +590,7 @@ def tune(spec: TuneSpec, write_profile: bool = False, log: Any = print) -> TuneR
     finally:
         for t in live:  # an error or Ctrl-C: stop the runs; the trials stay RUNNING until found dead
             t.kill()
-        if isinstance(ctx, _RayTrials):
+        if isinstance(ctx, RayTrials):
             ctx.close()
     return _finish(spec, study, write_profile, log)
 
