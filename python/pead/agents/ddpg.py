@@ -52,6 +52,12 @@ class DDPGConfig:
     action_l2: float = 0.0
     """Weight of the mean squared pre-tanh output in the actor's loss: it keeps the actor off
     tanh's flat tails, where its gradient vanishes and the policy freezes bang-bang."""
+    actor_hold_episodes: int = 0
+    """After a PEAD extension, episodes in which only the critic learns and the actor keeps its
+    extended (exact) policy. Right after an extension the critic has seen no action outside the
+    old space, so its action gradient there is extrapolation (``diag/unexpressed_grad``); the
+    hold lets exploration teach it the new directions before the actor follows it (0: the
+    actor learns at once, as before; beyond the paper)."""
 
 
 class DDPGAgent:
@@ -109,8 +115,8 @@ class DDPGAgent:
             a = a + self.rng.normal(self.noise_mean, self.noise_std, a.shape)
         return np.clip(a, -self.bound, self.bound).astype(np.float32)
 
-    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        """One critic and one actor step, then soft target updates."""
+    def update(self, batch: Batch, train_actor: bool = True) -> dict[str, torch.Tensor]:
+        """One critic and (unless ``train_actor`` is off) one actor step, then soft target updates."""
         dtype = self.actor.out.weight.dtype
         t = lambda x: torch.as_tensor(x, dtype=dtype, device=self.device)  # noqa: E731
         obs, act, rew, nxt, done = map(t, batch)
@@ -120,6 +126,16 @@ class DDPGAgent:
         self.critic_opt.zero_grad()
         q_loss.backward()
         self.critic_opt.step()
+        out = {"losses/qf_loss": q_loss.detach()}
+        if train_actor:
+            out["losses/actor_loss"] = self._actor_step(obs)
+        with torch.no_grad():
+            for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
+                torch._foreach_lerp_(list(tgt.parameters()), list(net.parameters()), self.cfg.tau)
+        # Detached tensors, not floats: .item() per update would force a device sync on the hot path.
+        return out
+
+    def _actor_step(self, obs: torch.Tensor) -> torch.Tensor:
         z = self.actor.pre_squash(obs)
         a_pi = self.bound * torch.tanh(z) if self.actor.squash == "tanh" else z
         pi_loss = -self.critic(obs, a_pi).mean()
@@ -128,11 +144,7 @@ class DDPGAgent:
         self.actor_opt.zero_grad()
         pi_loss.backward()
         self.actor_opt.step()
-        with torch.no_grad():
-            for net, tgt in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
-                torch._foreach_lerp_(list(tgt.parameters()), list(net.parameters()), self.cfg.tau)
-        # Detached tensors, not floats: .item() per update would force a device sync on the hot path.
-        return {"losses/qf_loss": q_loss.detach(), "losses/actor_loss": pi_loss.detach()}
+        return pi_loss.detach()
 
     def state_dict(self) -> dict:
         """Networks, targets, optimizers and noise as tensors (see ``pead.learn.checkpoint``)."""

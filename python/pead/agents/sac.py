@@ -62,6 +62,9 @@ class SACConfig:
     learning_starts_episode: int = 10
     """Updates start after this many episodes: ~480 transitions (cleanrl waits 5,000 steps,
     ~100 of these episodes, a third of the paper's budget; SB3 100 steps)."""
+    actor_hold_episodes: int = 0
+    """After a PEAD extension, episodes in which only the critics learn and the actor keeps its
+    extended (exact) policy (``pead.agents.ddpg.DDPGConfig.actor_hold_episodes``)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as cleanrl and SB3 do); False
     samples the untrained policy instead."""
@@ -160,9 +163,10 @@ class SACAgent:
         return offpolicy.Probes(self.critics.min, self.actor.pre_squash, self.actor.deterministic,
                                 self.actor.mu.weight.dtype)
 
-    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        """One step of both critics towards the soft clipped double-Q target, one actor step,
-        one temperature step towards ``target_entropy``, then the soft target updates."""
+    def update(self, batch: Batch, train_actor: bool = True) -> dict[str, torch.Tensor]:
+        """One step of both critics towards the soft clipped double-Q target, then (unless
+        ``train_actor`` is off) one actor step and one temperature step towards
+        ``target_entropy``, then the soft target updates."""
         dtype = self.actor.mu.weight.dtype
         t = lambda x: torch.as_tensor(x, dtype=dtype, device=self.device)  # noqa: E731
         obs, act, rew, nxt, done = map(t, batch)
@@ -172,6 +176,12 @@ class SACAgent:
             q_next = self.critics.target_min(nxt, nxt_act) - alpha * nxt_logp
             target = rew + self.cfg.gamma * (1.0 - done) * q_next
         out = self.critics.step(obs, act, target)
+        if train_actor:
+            out.update(self._actor_step(obs, alpha))
+        self.critics.soft_update(self.cfg.tau)
+        return out
+
+    def _actor_step(self, obs: torch.Tensor, alpha: torch.Tensor) -> dict[str, torch.Tensor]:
         pi, logp = self.actor.sample(obs)
         pi_loss = (alpha * logp - self.critics.min(obs, pi)).mean()
         self.actor_opt.zero_grad()
@@ -181,9 +191,8 @@ class SACAgent:
         self.alpha_opt.zero_grad()
         alpha_loss.backward()
         self.alpha_opt.step()
-        self.critics.soft_update(self.cfg.tau)
         # Detached tensors, not floats: .item() per update would force a device sync on the hot path.
-        return {**out, "losses/actor_loss": pi_loss.detach(), "losses/alpha": alpha,
+        return {"losses/actor_loss": pi_loss.detach(), "losses/alpha": alpha,
                 "losses/alpha_loss": alpha_loss.detach(), "losses/entropy": -logp.detach().mean()}
 
     def state_dict(self) -> dict:

@@ -59,6 +59,9 @@ class TD3Config:
     """Updates start after this many episodes: ~480 transitions. cleanrl waits 25,000 steps,
     which is ~520 of these ~48-step episodes, more than the paper's 300-episode budget; 10
     episodes fill ~2 minibatches, as SB3's shorter warm-ups do."""
+    actor_hold_episodes: int = 0
+    """After a PEAD extension, episodes in which only the critics learn and the actor keeps its
+    extended (exact) policy (``pead.agents.ddpg.DDPGConfig.actor_hold_episodes``)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as the paper and cleanrl do);
     False explores with the untrained actor plus noise instead."""
@@ -117,9 +120,10 @@ class TD3Agent:
         """Twin-critic minimum, pre-tanh head and actor, for the learning diagnostics."""
         return offpolicy.Probes(self.critics.min, self.actor.pre_squash, self.actor, self.actor.out.weight.dtype)
 
-    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+    def update(self, batch: Batch, train_actor: bool = True) -> dict[str, torch.Tensor]:
         """One step of both critics towards the clipped double-Q target of the smoothed target
-        action; every ``policy_delay``-th call also an actor step and the soft target updates."""
+        action; every ``policy_delay``-th call also an actor step (unless ``train_actor`` is off) and
+        the soft target updates."""
         dtype = self.actor.out.weight.dtype
         t = lambda x: torch.as_tensor(x, dtype=dtype, device=self.device)  # noqa: E731
         obs, act, rew, nxt, done = map(t, batch)
@@ -131,14 +135,15 @@ class TD3Agent:
         out = self.critics.step(obs, act, target)
         self.updates += 1
         if self.updates % self.cfg.policy_delay == 0:
-            pi_loss = -self.critics.qf1(obs, self.actor(obs)).mean()
-            self.actor_opt.zero_grad()
-            pi_loss.backward()
-            self.actor_opt.step()
+            if train_actor:
+                pi_loss = -self.critics.qf1(obs, self.actor(obs)).mean()
+                self.actor_opt.zero_grad()
+                pi_loss.backward()
+                self.actor_opt.step()
+                out["losses/actor_loss"] = pi_loss.detach()
             with torch.no_grad():
                 torch._foreach_lerp_(list(self.actor_target.parameters()), list(self.actor.parameters()), self.cfg.tau)
             self.critics.soft_update(self.cfg.tau)
-            out["losses/actor_loss"] = pi_loss.detach()
         return out
 
     def state_dict(self) -> dict:

@@ -50,8 +50,9 @@ class OffPolicyAgent(Protocol):
         """The actions to take while training (``warmup``: updates have not started yet)."""
         ...
 
-    def update(self, batch: Batch) -> dict[str, Any]:
-        """One gradient step on a minibatch; returns TensorBoard scalars (``losses/…``)."""
+    def update(self, batch: Batch, train_actor: bool) -> dict[str, Any]:
+        """One gradient step on a minibatch (the critics only, without ``train_actor``); returns
+        TensorBoard scalars (``losses/…``)."""
         ...
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
@@ -81,6 +82,7 @@ class OffPolicyConfig(Protocol):
     learning_starts_episode: int
     batch_size: int
     gamma: float
+    actor_hold_episodes: int
 
 
 #: (action dim, action bound, the run's seeds, torch device) → a fresh agent.
@@ -145,8 +147,9 @@ def train(tc: TrainConfig, algo: str, cfg: OffPolicyConfig, resume: bool, make_a
                 stage_start, ext_time = run.episodes, ext_time + dt
         if run.episodes >= cfg.learning_starts_episode and agent.buffer.size >= cfg.batch_size:
             tu = time.perf_counter()
+            train_actor = k == 0 or run.episodes - stage_start >= cfg.actor_hold_episodes
             for _ in range(int(live.sum())):
-                run.losses(agent.update(agent.buffer.sample(cfg.batch_size)))
+                run.losses(agent.update(agent.buffer.sample(cfg.batch_size), train_actor))
             opt_time += time.perf_counter() - tu
         obs = nxt
         if run.checkpoint_due():
