@@ -316,13 +316,13 @@ def main(argv: list[str] | None = None) -> int:
     _add_dataclass_args(tr, TrainConfig)
     tr.epilog = "--env takes key=value pairs of the task config: `pead config` lists every key."
     command("config", "every task config key with its unit, bound, paper default and doc")
-    # PPO: of the paper's two learners the one that beats fixed K̂ at this budget (docs/pead.md,
-    # "The demo"); DDPG with the paper's values ends below it at 80-150 episodes.
-    demo = command("demo", "a short PEAD-PPO run on the paper task (about a minute), then its evaluation")
-    demo.add_argument("--algo", default="ppo", help="learner: a key of pead.agents.ALGOS (default: ppo)")
+    # DDPG with its tuned profile at the paper's schedule: over 5 seeds the group furthest above
+    # fixed K̂ on `paper` in the learners study (docs/pead.md, "The learners at the paper's budget").
+    demo = command("demo", "a short PEAD-DDPG run on the paper task (about a minute), then its evaluation")
+    demo.add_argument("--algo", default="ddpg", help="learner: a key of pead.agents.ALGOS (default: ddpg)")
     demo.add_argument("--out", default="runs/demo", help="run directory (default: runs/demo)")
-    demo.add_argument("--episodes", type=int, default=400, help="episodes to train (default: 400)")
-    demo.add_argument("--extend-at", type=int, default=200, help="extension episode (default: 200)")
+    demo.add_argument("--episodes", type=int, default=300, help="episodes to train (default: 300, the paper's)")
+    demo.add_argument("--extend-at", type=int, default=150, help="extension episode (default: 150, the paper's)")
     demo.add_argument("--eval-episodes", type=int, default=32, help="held-out test episodes (default: 32)")
     _add_profile_arg(demo, "the learner's")
     ev = command("eval", "a run vs fixed K̂ and its untrained policy: held-out seeds and corner errors")

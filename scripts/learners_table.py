@@ -1,0 +1,79 @@
+"""Issue 22's table: every trained group of one or more sweeps beside fixed K̂ and the best
+constant 6-D action on the same held-out episodes, paired by seed (a run of seed s tests
+episodes 10 000 + E·s + i; the constants run on exactly those), with the one-sided t-tests of
+``pead.study.stats``.
+
+    .venv/bin/python scripts/learners_table.py runs/learners [more sweep dirs]
+
+The best constant actions are ``action_search``'s (docs/physics.md, CMA-ES, 6-D space)."""
+
+from __future__ import annotations
+
+import collections
+import json
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from pead import agents
+from pead.learn.settings import held_out_seed
+from pead.study.evaluation import fixed_k_hat, run_episodes
+from pead.study.stats import paired
+
+BEST_6D = {"paper": [-0.722, -0.327, -0.800, 0.506, 0.800, 0.800],
+           "paper-edge": [0.236, 0.407, 0.800, 0.665, 0.800, -0.301],
+           "hard": [0.300, 0.350, 0.300, 0.800, 0.800, -0.400]}
+
+
+def _constant(a: list[float]):
+    return lambda obs: np.tile(np.asarray(a), (len(obs), 1))
+
+
+def main() -> None:
+    groups: dict[tuple, list[dict]] = collections.defaultdict(list)
+    for root in sys.argv[1:]:
+        for f in sorted(Path(root).glob("runs/*/summary.json")):
+            d = json.loads(f.read_text())
+            t = d["train"]
+            mode = t["mode"] if t["mode"] != "pead" else f"pead @{t['extend_at']}"
+            # What the run changed on top of its profile names its group.
+            base = asdict(agents.get(d["algo"]).profile(t.get("profile", "paper")))
+            extra = ", ".join(f"{k} {v}" for k, v in sorted(d["hyper"].items()) if base.get(k) != v)
+            groups[(d["algo"], t.get("profile", ""), t["preset"], mode + (f" ({extra})" if extra else ""))].append(d)
+    cache: dict[tuple, tuple[float, float]] = {}
+
+    def baseline(name: str, preset: str, seed: int, episodes: int) -> tuple[float, float]:
+        key = (name, preset, seed, episodes)
+        if key not in cache:
+            pol = fixed_k_hat if name == "fixed" else _constant(BEST_6D[preset])
+            r = run_episodes(pol, preset, episodes, held_out_seed(seed, episodes), 1)
+            cache[key] = (r["reward"], r["success"])
+        return cache[key]
+
+    print("| learner (profile) | preset | group | held-out reward (mean ± SE, seeds) | success | vs fixed K̂: diff [90 % CI], p | vs best constant 6-D: diff [90 % CI], p |")
+    print("|---|---|---|---|---|---|---|")
+    for (algo, profile, preset, mode), runs in sorted(groups.items()):
+        runs.sort(key=lambda d: d["train"]["seed"])
+        r = np.array([d["eval"]["held_out"]["trained"]["reward"] for d in runs])
+        s = np.mean([d["eval"]["held_out"]["trained"]["success"] for d in runs])
+        n_ep = runs[0]["eval"]["held_out"]["trained"]["episodes"]
+        fixed = np.array([baseline("fixed", preset, d["train"]["seed"], n_ep)[0] for d in runs])
+        best = np.array([baseline("best", preset, d["train"]["seed"], n_ep)[0] for d in runs])
+        cells = []
+        for ref in (fixed, best):
+            c = paired(r, ref)
+            cells.append(f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p {c.p:.3f}: {c.verdict}")
+        se = r.std(ddof=1) / np.sqrt(len(r)) if len(r) > 1 else float("nan")
+        print(f"| {algo} ({profile}) | `{preset}` | {mode} | {r.mean():.2f} ± {se:.2f} ({len(r)}) | {100 * s:.0f} % | {cells[0]} | {cells[1]} |")
+    for preset in sorted({k[2] for k in groups}):
+        seeds = sorted({d["train"]["seed"] for k, v in groups.items() if k[2] == preset for d in v})
+        for name in ("fixed", "best"):
+            vals = [baseline(name, preset, sd, 20) for sd in seeds]
+            print(f"`{preset}` {'fixed K̂' if name == 'fixed' else 'best constant 6-D'}: "
+                  f"{np.mean([v[0] for v in vals]):.2f}, success {100 * np.mean([v[1] for v in vals]):.0f} % (seeds {seeds})")
+
+
+if __name__ == "__main__":
+    main()
