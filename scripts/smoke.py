@@ -1,7 +1,9 @@
 """Smoke test of an installed pead (run by scripts/check_pythons.sh in a fresh venv).
 
 gymnasium make / make_vec and a few steps, the import of every module, and ``pead --help``.
-Without torch, only the training and algorithm modules may fail to import, and only for torch.
+Without torch, only the training and algorithm modules may fail to import, and only for torch;
+the study layer's statistics libraries (scipy, rliable) are left out of these venvs like torch,
+and only ``pead.study`` modules may need them.
 """
 
 import importlib
@@ -19,6 +21,8 @@ import pead
 #: study layer above them); everything else must not.
 NEEDS_TORCH = ("pead.agents", "pead.study", "pead.learn.run", "pead.learn.checkpoint", "pead.learn.extend",
                "pead.learn.offpolicy", "pead.learn.twinq")
+#: The study layer's statistics libraries (``pead.study.stats``): heavy, and not installed here.
+STATS_LIBS = ("scipy", "rliable")
 
 env = gymnasium.make("pead/ThreePegAssembly-v0")
 obs, _ = env.reset(seed=0)
@@ -44,7 +48,10 @@ for name in names:
     try:
         importlib.import_module(name)
     except ModuleNotFoundError as e:
-        if has_torch or e.name != "torch" or not name.startswith(NEEDS_TORCH):
+        missing = (e.name or "").split(".")[0]
+        torch_ok = not has_torch and missing == "torch" and name.startswith(NEEDS_TORCH)
+        stats_ok = missing in STATS_LIBS and name.startswith("pead.study")
+        if not (torch_ok or stats_ok):
             raise
         skipped.append(name)
 from pead import _toml  # noqa: E402  (tomllib, or tomli on 3.10: what sweep specs are read with)
@@ -56,4 +63,4 @@ assert "train" in help_text and "reproduce" in help_text, help_text
 keys = subprocess.run([str(cli), "config"], capture_output=True, text=True, check=True).stdout
 assert "physics.friction" in keys, keys
 print(f"smoke ok on Python {sys.version.split()[0]}: {len(names) - len(skipped)} modules imported"
-      + (f", {len(skipped)} need torch (not installed)" if skipped else ""))
+      + (f", {len(skipped)} need torch or the statistics libraries (not installed)" if skipped else ""))
