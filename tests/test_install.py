@@ -33,8 +33,10 @@ def test_an_installed_pead_reproduces_the_paper_study_from_its_packaged_spec(tmp
     found = subprocess.run([str(py), "-c", "import pead; print(pead.__file__)"], capture_output=True, text=True,
                            check=True, cwd=tmp_path, env=env).stdout
     assert found.startswith(str(site)), f"pead imported from {found}, not the fresh venv"
-    r = subprocess.run([str(venv / "bin" / "pead"), "reproduce", "--preset", "paper", "--dry-run"], capture_output=True,
-                       text=True, cwd=tmp_path, env=env)
+    # The paper's values, as the faithful reproduction runs them (the installed package's tuned
+    # DDPG profile would add its hyperparameters' hash to DDPG's run names).
+    r = subprocess.run([str(venv / "bin" / "pead"), "reproduce", "--preset", "paper", "--profile", "paper", "--dry-run"],
+                       capture_output=True, text=True, cwd=tmp_path, env=env)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert "ddpg-3d-6d-x150-paper-s0" in lines and "ddpg-6d-paper-s4" in lines
