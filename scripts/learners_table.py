@@ -19,16 +19,12 @@ import numpy as np
 
 from pead import agents
 from pead.learn.settings import held_out_seed
-from pead.study.evaluation import fixed_k_hat, run_episodes
+from pead.study.evaluation import constant_policy, fixed_k_hat, run_episodes
 from pead.study.stats import paired
 
 BEST_6D = {"paper": [-0.722, -0.327, -0.800, 0.506, 0.800, 0.800],
            "paper-edge": [0.236, 0.407, 0.800, 0.665, 0.800, -0.301],
            "hard": [0.300, 0.350, 0.300, 0.800, 0.800, -0.400]}
-
-
-def _constant(a: list[float]):
-    return lambda obs: np.tile(np.asarray(a), (len(obs), 1))
 
 
 def main() -> None:
@@ -47,7 +43,7 @@ def main() -> None:
     def baseline(name: str, preset: str, seed: int, episodes: int) -> tuple[float, float]:
         key = (name, preset, seed, episodes)
         if key not in cache:
-            pol = fixed_k_hat if name == "fixed" else _constant(BEST_6D[preset])
+            pol = fixed_k_hat if name == "fixed" else constant_policy(BEST_6D[preset])
             r = run_episodes(pol, preset, episodes, held_out_seed(seed, episodes), 1)
             cache[key] = (r["reward"], r["success"])
         return cache[key]

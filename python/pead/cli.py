@@ -164,7 +164,7 @@ def _positive(value: int, option: str) -> None:
 
 
 def _record(args: argparse.Namespace) -> int:
-    from pead.study.evaluation import record
+    from pead.study.evaluation import constant_policy, record
 
     try:
         action = np.array([float(v) for v in args.action.split(",")])
@@ -174,7 +174,7 @@ def _record(args: argparse.Namespace) -> int:
         raise ConfigError(f"--action {args.action!r}: needs 6 comma-separated factors")
     _check_record_paths(args)
     config = TrainConfig(preset=args.preset, env=args.env).env_config()
-    files = record(lambda obs: np.tile(action, (len(obs), 1)), config, args.rerun, args.video,
+    files = record(constant_policy(action), config, args.rerun, args.video,
                    CORNER_NAMES[args.corner])
     print("wrote " + ", ".join(map(str, files)))
     return 0

@@ -28,6 +28,13 @@ def fixed_k_hat(obs: np.ndarray) -> np.ndarray:
     return np.zeros((len(obs), 6))
 
 
+def constant_policy(action: np.ndarray | list[float]) -> Policy:
+    """The same six correction factors in every state (``action_search``'s best constants,
+    ``pead record --action``)."""
+    a = np.asarray(action, dtype=float)
+    return lambda obs: np.tile(a, (len(obs), 1))
+
+
 def run_episodes(policy: Policy, preset: str = "paper", episodes: int = 100, seed: int = TEST_SEED_BASE,
                  threads: int = 2, config: PeadConfig | None = None) -> dict[str, Any]:
     """Means over ``episodes`` episodes (env i seeded ``seed + i``) under ``policy``: reward,

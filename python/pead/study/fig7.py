@@ -25,12 +25,12 @@ POLICIES = {"fixed K̂": np.zeros(6), "Δo = +0.8": np.array([0, 0, 0, 0.8, 0.8,
 
 def constant_episode(preset: str, action: np.ndarray, error: np.ndarray = CORNERS["fig7_positive"]) -> np.ndarray:
     """(T, 12) observations of one episode from a fixed initial error under a constant action."""
-    return evaluation.corner_episode(lambda o: np.tile(action, (len(o), 1)), PeadConfig.preset(preset), error)[0]
+    return evaluation.corner_episode(evaluation.constant_policy(action), PeadConfig.preset(preset), error)[0]
 
 
 def summary(preset: str, action: np.ndarray, episodes: int = 20) -> dict[str, float]:
     """``evaluation.run_episodes`` of the constant action on seeds 1000 + i."""
-    return evaluation.run_episodes(lambda o: np.tile(action, (len(o), 1)), preset, episodes, seed=1000)
+    return evaluation.run_episodes(evaluation.constant_policy(action), preset, episodes, seed=1000)
 
 
 def main() -> None:
