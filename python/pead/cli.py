@@ -278,15 +278,25 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 1 if any("error" in r for r in results) else 0
 
 
+def _presets(text: str) -> str:
+    """``--preset`` of ``pead tune``: one preset or several, comma-separated, each a known one."""
+    for p in text.split(","):
+        if p.strip() not in PRESETS:
+            raise argparse.ArgumentTypeError(f"{p.strip()!r} is not a preset (use {', '.join(PRESETS)})")
+    return text
+
+
 def _tune(args: argparse.Namespace) -> int:
     from pead.study.tune import TuneSpec, parse_seeds, tune
 
     seeds = parse_seeds(args.seeds)
     out = args.out or f"runs/tune-{args.algo}"
-    workers = args.workers or max(1, (os.cpu_count() or 1) // (len(seeds) * max(1, args.threads)))
+    runs = len(seeds) * len(args.preset.split(","))
+    workers = args.workers or max(1, (os.cpu_count() or 1) // (runs * max(1, args.threads)))
     spec = TuneSpec(args.algo, out, args.budget, args.episodes, args.mode, args.extend_at, args.preset, args.env,
                     seeds, args.eval_episodes, args.num_envs, args.threads, args.report_every, args.storage,
-                    args.study_name, workers, args.seed, args.engine, args.address or "", args.trial_storage).check()
+                    args.study_name, workers, args.seed, args.engine, args.address or "", args.trial_storage,
+                    args.start_from).check()
     _writable(out, "--out", directory=True)
     res = tune(spec, args.write_profile)
     return 0 if res.best_number is not None else 1
@@ -366,7 +376,11 @@ def main(argv: list[str] | None = None) -> int:
     tu.add_argument("--episodes", type=int, default=300, help="training episodes per trial run (default: 300)")
     tu.add_argument("--mode", default="pead", choices=CHOICES["mode"], help="action space schedule (default: pead)")
     tu.add_argument("--extend-at", default="", help="PEAD extension episode (default: half the episodes)")
-    tu.add_argument("--preset", default="paper", choices=PRESETS, help="task preset (default: paper)")
+    tu.add_argument("--preset", default="paper", type=_presets,
+                    help="task preset, or several comma-separated (e.g. paper,paper-edge): a trial trains each, "
+                         "and is scored on the one where it gains least over fixed K̂ (default: paper)")
+    tu.add_argument("--start-from", default="", choices=["", "tuned"],
+                    help="tuned: a new study's first trial is the learner's committed tuned profile")
     tu.add_argument("--env", default="", help="env config overrides, key=value,... (see `pead config`)")
     tu.add_argument("--seeds", default="100,101", help="run seeds of each trial, one run each (default: 100,101)")
     tu.add_argument("--eval-episodes", type=int, default=20,

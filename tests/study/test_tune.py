@@ -207,3 +207,38 @@ def test_a_trial_below_the_median_training_reward_is_pruned_and_its_runs_stopped
 
 def test_every_learner_has_a_search_space():
     assert set(SPACES) == set(ALGOS)
+
+
+def test_a_search_over_two_plants_scores_a_trial_by_its_least_gain_over_fixed_k_hat(tmp_path, monkeypatch, capsys):
+    # The committed profile as a new study's first trial: a search that continues from it.
+    profiles = tmp_path / "profiles.toml"
+    start = {"actor_lr": 4e-4, "hidden": 32, "action_l2": 0.1}
+    registry.write_profile("ddpg", start, {"study": "earlier"}, profiles)
+    monkeypatch.setattr(registry, "PROFILES_FILE", profiles)
+    out = tmp_path / "tune"
+    assert main(["tune", *TINY, "--budget", "2", "--preset", "paper,paper-edge", "--start-from", "tuned",
+                 "--out", str(out)]) == 0
+    assert "over fixed K̂ on the tuning seeds (worst of paper,paper-edge)" in capsys.readouterr().out
+    study = optuna.load_study(study_name="ddpg-paper+paper-edge-3d-2ep", storage=f"sqlite:///{out / 'tune.db'}")
+    first = study.trials[0]
+    tuned = ALGOS["ddpg"].profile("tuned")
+    assert first.params == {k: getattr(tuned, k) for k in SPACES["ddpg"]} and first.params["action_l2"] == 0.1
+    assert first.user_attrs["start_from"] == "tuned"
+    for t in study.trials:
+        gains = {}
+        for preset in ("paper", "paper-edge"):
+            held = RunDir(out / "trials" / str(t.number) / f"{preset}-s0").summary().eval["held_out"]
+            # Fixed K̂ ran the very episodes the trained policy ran.
+            assert held["fixed"]["episodes"] == held["trained"]["episodes"] == 2
+            gains[preset] = held["trained"]["reward"] - held["fixed"]["reward"]
+            assert t.user_attrs[f"{preset}-s0"]["fixed"] == held["fixed"]["reward"]
+        assert t.value == pytest.approx(min(gains.values()), abs=1e-12)
+
+
+def test_tune_refuses_an_unknown_plant_a_repeated_one_or_a_start_without_a_profile(capsys):
+    for argv, culprit in ((["--preset", "paper,nope"], "nope"), (["--preset", "paper,paper"], "--preset"),
+                          (["--start-from", "tuned"], "no tuned profile")):
+        with pytest.raises(SystemExit) as e:
+            main(["tune", "--algo", "ddpg", *argv])
+        err = capsys.readouterr().err
+        assert e.value.code == 2 and err.count("\n") == 1 and culprit in err, err

@@ -16,11 +16,14 @@ How a search runs:
   training reward of the last ``report_every`` episodes (mean over the seeds) at every multiple
   of it; a median pruner (after 5 trials and a third of the episodes) stops trials below the
   median, killing their processes.
-- **The objective is held-out reward on tuning seeds**: each trained policy runs
-  ``eval_episodes`` episodes seeded from ``pead.learn.settings.tuning_seeds`` (disjoint from
-  every training env seed and every held-out test seed of the report) through
-  ``pead.study.evaluation.run_episodes``; the trial's value is the mean over its seeds. It is
-  written as the run's summary.json.
+- **The objective is held-out reward on tuning seeds, over fixed K̂'s, on the worst plant**:
+  each trained policy runs ``eval_episodes`` episodes seeded from
+  ``pead.learn.settings.tuning_seeds`` (disjoint from every training env seed and every held-out
+  test seed of the report) through ``pead.study.evaluation.run_episodes``, and so does fixed K̂
+  on the same episodes; both are written as the run's summary.json. A trial's value is its
+  advantage over fixed K̂ (trained − fixed, mean over its seeds) on the plant where that is
+  lowest: with ``preset = "paper,paper-edge"`` a trial must hold on both, and the rewards of
+  plants on different scales are never added.
 - **Nothing finished is lost.** A trial is told to the study only once its runs are scored, and a
   finished trial is never run again. A trial whose driver died (its process is gone on this
   host, or its heartbeat is older than ``STALE_S`` from elsewhere) is marked failed and queued
@@ -59,7 +62,7 @@ from pead.agents import ALGOS, registry
 from pead.errors import ConfigError
 from pead.learn.rundir import RunDir, RunSummary, final_reward
 from pead.learn.settings import TrainConfig, tuning_seeds
-from pead.study.evaluation import load_policy, run_episodes
+from pead.study.evaluation import fixed_k_hat, load_policy, run_episodes
 from pead.study.storage import Storage
 from pead.study.tune_ray import RayRun, RayTrials
 
@@ -106,7 +109,8 @@ SPACES: dict[str, dict[str, Param]] = {
         "noise_std": LogUniform(0.02, 0.4),
         "learning_starts_episode": Choice((5, 10, 20, 30)),
         "actor_out_init": Choice((0.0, 3e-3)),
-        "action_l2": Choice((0.0, 1e-3, 1e-2, 1e-1)),
+        "action_l2": Choice((0.0, 1e-3, 1e-2, 3e-2, 1e-1, 3e-1)),
+        "actor_hold_episodes": Choice((0, 30)),
     },
     "td3": {
         "actor_lr": LogUniform(3e-5, 3e-3),
@@ -144,6 +148,9 @@ SPACES: dict[str, dict[str, Param]] = {
         "init_log_std": Uniform(-2.0, -0.5),
     },
 }
+
+#: What a trial's value is (``_Live.value``); a study started with another is not resumed.
+VALUE = "min over presets of the mean over seeds of held-out reward minus fixed K̂'s, same tuning episodes"
 
 #: A running trial whose heartbeat is older than this is taken for dead (driver on another host).
 STALE_S = 300.0
@@ -204,7 +211,7 @@ class TuneSpec:
     extend_at: str = ""
     """PEAD extension episode (default: half the episodes)."""
     preset: str = "paper"
-    """Task preset."""
+    """Task preset, or several, comma-separated: each trial trains every seed on each."""
     env: str = ""
     """Env config overrides, key=value,..."""
     seeds: tuple[int, ...] = (100, 101)
@@ -231,10 +238,23 @@ class TuneSpec:
     """Ray cluster address (default: a local Ray, or the cluster this process runs on)."""
     trial_storage: str = ""
     """Ray: where trial runs live, a path or a storage URI (``pead.study.storage``; default OUT)."""
+    start_from: str = ""
+    """"tuned": a new study's first trial is the learner's committed tuned profile (a search
+    that continues from it, rather than from nothing)."""
 
     @property
     def name(self) -> str:
-        return self.study_name or f"{self.algo}-{self.preset}-{self.mode}-{self.episodes}ep"
+        return self.study_name or f"{self.algo}-{self.preset.replace(',', '+')}-{self.mode}-{self.episodes}ep"
+
+    @property
+    def presets(self) -> tuple[str, ...]:
+        return tuple(p.strip() for p in self.preset.split(","))
+
+    def runs(self) -> list[tuple[str, int, str]]:
+        """(preset, seed, run name) of each run of a trial: ``sSEED``, or ``PRESET-sSEED`` when
+        the search spans several plants."""
+        many = len(self.presets) > 1
+        return [(p, s, f"{p}-s{s}" if many else f"s{s}") for p in self.presets for s in self.seeds]
 
     @property
     def storage_url(self) -> str:
@@ -244,17 +264,18 @@ class TuneSpec:
     def every(self) -> int:
         return self.report_every or max(1, self.episodes // 10)
 
-    def train_config(self, seed: int, out: str | Path) -> TrainConfig:
+    def train_config(self, seed: int, out: str | Path, preset: str = "") -> TrainConfig:
         """A trial run's settings (its hyperparameters are the trial's, over the paper profile)."""
         return TrainConfig(mode=self.mode, extend_at=self.extend_at or str(max(1, self.episodes // 2)),
                            episodes=self.episodes, num_envs=self.num_envs, threads=self.threads, torch_threads=1,
-                           seed=seed, preset=self.preset, env=self.env, out=str(out))
+                           seed=seed, preset=preset or self.presets[0], env=self.env, out=str(out))
 
     def objective(self) -> dict[str, Any]:
         """What the trials' values mean: a resumed study must have been started with the same."""
         return {"algo": self.algo, "episodes": self.episodes, "mode": self.mode,
                 "extend_at": self.train_config(0, "").extend_at, "preset": self.preset, "env": self.env,
                 "seeds": list(self.seeds), "eval_episodes": self.eval_episodes, "num_envs": self.num_envs,
+                "value": VALUE, "start_from": self.start_from,
                 "space": {k: repr(v) for k, v in space_of(self.algo).items()}}
 
     def check(self) -> TuneSpec:
@@ -267,9 +288,15 @@ class TuneSpec:
             raise ConfigError(f"--report-every {self.report_every}: must be at least 1")
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
             raise ConfigError(f"--seeds {','.join(map(str, self.seeds))}: needs distinct run seeds")
-        for s in self.seeds:
-            self.train_config(s, "").check()
+        if len(set(self.presets)) != len(self.presets):
+            raise ConfigError(f"--preset {self.preset}: names a plant twice")
+        for p, s, _ in self.runs():
+            self.train_config(s, "", p).check()
             tuning_seeds(s, self.eval_episodes)
+        if self.start_from not in ("", "tuned"):
+            raise ConfigError(f"--start-from {self.start_from}: use tuned (or leave it out)")
+        if self.start_from:
+            ALGOS[self.algo].profile("tuned")  # a ConfigError if the learner has none yet
         if self.engine not in ("local", "ray"):
             raise ConfigError(f"--engine {self.engine}: use local or ray")
         if self.engine == "local" and (self.trial_storage or self.address):
@@ -285,6 +312,8 @@ class TuneSpec:
                 "--num-envs", str(self.num_envs), "--seed", str(self.seed)]
         if self.env:
             args += ["--env", self.env]
+        if self.start_from:
+            args += ["--start-from", self.start_from]
         return shlex.join(args)
 
 
@@ -326,12 +355,13 @@ def score_run(algo: str, train: dict[str, Any], hyper: dict[str, Any], eval_epis
     learner = ALGOS[algo]
     rows = learner.train(tc, learner.config(hyper), True)
     seeds = tuning_seeds(tc.seed, eval_episodes)
-    res = run_episodes(load_policy(rd.path), episodes=eval_episodes, seed=seeds.start, threads=tc.threads,
-                       config=tc.env_config())
+    held = {name: run_episodes(policy, episodes=eval_episodes, seed=seeds.start, threads=tc.threads,
+                               config=tc.env_config())
+            for name, policy in (("trained", load_policy(rd.path)), ("fixed", fixed_k_hat))}
     rd.write_summary(RunSummary(rd.path.name, algo, asdict(tc), hyper, len(rows),
                                 final_reward([r["reward"] for r in rows]), rows[-1]["wall_time_s"],
                                 rows[-1]["opt_time_s"], rows[-1]["extension_time_s"],
-                                {"seeds": "tuning", "seed": seeds.start, "held_out": {"trained": res}}))
+                                {"seeds": "tuning", "seed": seeds.start, "held_out": held}))
 
 
 def _exit_with(parent: int) -> None:
@@ -367,12 +397,12 @@ class _Live:
         self.dir = Path(spec.out) / "trials" / str(root)
         trial.set_user_attr("run_dir", str(self.dir))
         self.params = suggest(trial, space_of(spec.algo))
-        self.runs = [RunDir(self.dir / f"s{s}") for s in spec.seeds]
+        self.runs = [RunDir(self.dir / name) for _, _, name in spec.runs()]
         self.procs = []
-        for s, rd in zip(spec.seeds, self.runs):
-            tc = spec.train_config(s, rd.path)
+        for (preset, s, name), rd in zip(spec.runs(), self.runs):
+            tc = spec.train_config(s, rd.path, preset)
             p = ctx.Process(target=score_run, args=(spec.algo, asdict(tc), self.params, spec.eval_episodes,
-                                                    os.getpid()), name=f"trial{trial.number}-s{s}")
+                                                    os.getpid()), name=f"trial{trial.number}-{name}")
             p.start()
             self.procs.append(p)
         self.reported = 0
@@ -424,10 +454,13 @@ class _Live:
         """The trial's objective once its runs are scored; None if one failed."""
         if any(p.exitcode != 0 for p in self.procs) or not all(rd.is_finished() for rd in self.runs):
             return None
-        held = [rd.summary().eval["held_out"]["trained"] for rd in self.runs]
-        for s, h in zip(self.spec.seeds, held):
-            self.trial.set_user_attr(f"s{s}", {"reward": h["reward"], "success": h["success"]})
-        return float(np.mean([h["reward"] for h in held]))
+        gain: dict[str, list[float]] = {}
+        for (preset, _, name), rd in zip(self.spec.runs(), self.runs):
+            held = rd.summary().eval["held_out"]
+            h, fixed = held["trained"], held["fixed"]
+            self.trial.set_user_attr(name, {"reward": h["reward"], "success": h["success"], "fixed": fixed["reward"]})
+            gain.setdefault(preset, []).append(h["reward"] - fixed["reward"])
+        return float(min(np.mean(g) for g in gain.values()))
 
 
 def _processes() -> Any:
@@ -481,6 +514,10 @@ def open_study(spec: TuneSpec) -> Any:
         raise ConfigError(f"study {spec.name} in {url} was started with {key} = {saved.get(key)!r}, not "
                           f"{objective[key]!r}: resume it with its own settings, or use another --study-name")
     marker.write_text(json.dumps({"study": spec.name, "storage": url}, indent=2))
+    if spec.start_from and not study.trials:
+        tuned = ALGOS[spec.algo].profile(spec.start_from)
+        study.enqueue_trial({k: getattr(tuned, k) for k in space_of(spec.algo)},
+                            user_attrs={"start_from": spec.start_from})
     # Seeded by the study's length too, so a resumed search does not redraw the first trials.
     study.sampler = optuna.samplers.TPESampler(seed=spec.seed + len(study.trials), constant_liar=True)
     study.pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=spec.episodes // 3)
@@ -582,7 +619,7 @@ def tune(spec: TuneSpec, write_profile: bool = False, log: Any = print) -> TuneR
                     else:
                         failed_in_a_row = 0
                         study.tell(t.trial, value)
-                        log(f"trial {t.trial.number}: held-out reward {value:.3f} ({time.perf_counter() - t.t0:.0f} s, "
+                        log(f"trial {t.trial.number}: held-out reward {value:+.3f} over fixed K̂ ({time.perf_counter() - t.t0:.0f} s, "
                             f"runs in trials/{t.dir.name}; {_fmt(t.params)})")
                 else:
                     continue
@@ -607,10 +644,12 @@ def _finish(spec: TuneSpec, study: Any, write_profile: bool, log: Any) -> TuneRe
     res.best_number, res.best_value, res.best_params = best.number, float(best.value), dict(best.params)
     search = {"study": spec.name, "budget": spec.budget, "complete": c["complete"], "pruned": c["pruned"],
               "failed": c["fail"], "best_trial": best.number, "best_value": round(float(best.value), 4),
-              "objective": f"held-out reward, mean over run seeds {','.join(map(str, spec.seeds))} of "
-                           f"{spec.eval_episodes} tuning episodes each",
+              "objective": f"held-out reward minus fixed K̂'s on the same episodes, mean over run seeds "
+                           f"{','.join(map(str, spec.seeds))} of {spec.eval_episodes} tuning episodes each, "
+                           f"on the worst of {spec.preset}",
               "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"), "command": spec.command()}
-    log(f"best: trial {best.number}, held-out reward {best.value:.3f} on the tuning seeds")
+    log(f"best: trial {best.number}, held-out reward {best.value:+.3f} over fixed K̂ on the tuning seeds "
+        f"(worst of {spec.preset})")
     log(f"chosen: {_fmt(best.params)}")
     res.written.append(str(registry.write_profile(spec.algo, best.params, search, Path(spec.out) / "profile.toml")))
     if write_profile:
