@@ -15,7 +15,7 @@ fn physics_step_us(config: &SimConfig, error: [f64; 6], push_mm: f64) -> (f64, f
     env.reset_with_error(&error);
     let info = env.scene().clone();
     let mut pose = *env.world().bodies[info.ee].position();
-    pose.translation.z -= push_mm * 1e-3;
+    pose.translation.z -= pead_sim::scene::real(push_mm * 1e-3);
     env.world_mut().bodies[info.ee].set_next_kinematic_position(pose);
     for _ in 0..50 {
         env.physics_step();

@@ -12,9 +12,10 @@
 //! over the last step (the speed extrapolated one step ahead), times two steps. Loaded
 //! contacts sit within 1 µm (measured), so the fixed gap keeps them whatever their speed.
 
+use crate::Real;
 use crate::config::PhysicsConfig;
-use crate::scene::M_PER_MM;
-use rapier3d_f64::prelude::*;
+use crate::scene::{M_PER_MM, real};
+use crate::rapier::prelude::*;
 
 /// Safety factor on the distance the approach speed covers in one step.
 pub const VELOCITY_FACTOR: f64 = 2.0;
@@ -23,9 +24,9 @@ pub const VELOCITY_FACTOR: f64 = 2.0;
 #[derive(Debug, Clone, Copy)]
 pub struct ContactFilter {
     /// Physics step, s.
-    pub dt_s: f64,
+    pub dt_s: Real,
     /// Gap below which a contact is always solved, m.
-    pub gap_m: f64,
+    pub gap_m: Real,
     /// The body whose velocity history is tracked (the peg group).
     pub body: RigidBodyHandle,
     /// That body's linear velocity at the start of the previous step, m/s.
@@ -38,8 +39,8 @@ impl ContactFilter {
     /// The filter for `physics.dt_s` and `physics.solver_contact_gap_mm`, tracking `body`.
     pub fn new(physics: &PhysicsConfig, body: RigidBodyHandle) -> Self {
         Self {
-            dt_s: physics.dt_s,
-            gap_m: physics.solver_contact_gap_mm * M_PER_MM,
+            dt_s: real(physics.dt_s),
+            gap_m: real(physics.solver_contact_gap_mm * M_PER_MM),
             body,
             prev_linvel: Vector::ZERO,
             prev_angvel: Vector::ZERO,
@@ -78,7 +79,7 @@ impl PhysicsHooks for ContactFilter {
         let (bodies, b1, b2) = (ctx.bodies, ctx.rigid_body1, ctx.rigid_body2);
         let Some(m) = ctx.rigid_mut() else { return };
         let n = *m.normal;
-        let reach = VELOCITY_FACTOR * self.dt_s;
+        let reach = real(VELOCITY_FACTOR) * self.dt_s;
         m.solver_contacts.retain(|c| {
             // Inside the hook the anchors are world points; the gap (p2 − p1)·n closes at
             // (v1 − v2)·n.

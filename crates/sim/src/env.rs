@@ -15,14 +15,14 @@ use crate::config::SimConfig;
 use crate::contact_filter::ContactFilter;
 use crate::error::SimError;
 use crate::rng::SplitMix64;
-use crate::scene::{self, M_PER_MM, SceneInfo};
+use crate::scene::{self, M_PER_MM, SceneInfo, real, to_f64, vector};
 use crate::sensor;
 use crate::sensor_model::SensorModel;
 use pead_controller::{
     EpisodeStats, Outcome, Vec6, compliance_step, dense_reward, judge_step, planner_output,
     sparse_reward,
 };
-use rapier3d_f64::prelude::*;
+use crate::rapier::prelude::*;
 
 /// The 12-D state of eq. 1: commanded robot pose relative to the hole frame (x, y, z in mm;
 /// rotation vector in rad; z = −commanded insertion depth) then the tared wrench (N, N·m).
@@ -205,13 +205,13 @@ impl AssemblyEnv {
         self.filter.record(&self.world.bodies);
         let start = *self.world.bodies[self.info.ee].position();
         let offset = Pose::from_parts(
-            Vector::new(error[0], error[1], error[2]) * M_PER_MM,
-            Rotation::from_scaled_axis(Vector::new(error[3], error[4], error[5])),
+            vector(error[0], error[1], error[2]) * real(M_PER_MM),
+            Rotation::from_scaled_axis(vector(error[3], error[4], error[5])),
         );
         // The error is applied in the hole frame's axes, the rotation about the pivot on the
         // tool axis (`init.error_pivot_mm` below the sensor point; 0: the sensor point).
         let pivot = start.translation
-            + start.rotation * Vector::new(0.0, 0.0, -self.config.init.error_pivot_mm * M_PER_MM);
+            + start.rotation * vector(0.0, 0.0, -self.config.init.error_pivot_mm * M_PER_MM);
         let cmd = Pose::from_parts(
             pivot + offset.rotation * (start.translation - pivot) + offset.translation,
             offset.rotation * start.rotation,
@@ -223,7 +223,7 @@ impl AssemblyEnv {
             .max(1.0) as usize;
         self.max_pen_m = 0.0;
         for i in 1..=n {
-            let pose = start.lerp(&cmd, i as f64 / n as f64);
+            let pose = start.lerp(&cmd, real(i as f64 / n as f64));
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
             physics_step(&mut self.world, &mut self.filter);
             self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
@@ -255,9 +255,9 @@ impl AssemblyEnv {
         let prev = self.cmd;
         // Compliance correction in the tool frame (it acts on sensor-frame wrenches); the
         // planner moves along the hole frame's −z.
-        let lin_tool = Vector::new(pc[0], pc[1], pc[2]) * M_PER_MM;
-        let lin_plan = Vector::new(pp[0], pp[1], pp[2]) * M_PER_MM;
-        let rot_tool = Rotation::from_scaled_axis(Vector::new(pc[3], pc[4], pc[5]));
+        let lin_tool = vector(pc[0], pc[1], pc[2]) * real(M_PER_MM);
+        let lin_plan = vector(pp[0], pp[1], pp[2]) * real(M_PER_MM);
+        let rot_tool = Rotation::from_scaled_axis(vector(pc[3], pc[4], pc[5]));
         let target = Pose::from_parts(
             prev.translation + prev.rotation * lin_tool + lin_plan,
             prev.rotation * rot_tool,
@@ -272,7 +272,7 @@ impl AssemblyEnv {
         // The last physics step's tared wrench, when the sensor model already needed it.
         let mut last = None;
         for i in 1..=n {
-            let pose = prev.lerp(&target, i as f64 / n as f64);
+            let pose = prev.lerp(&target, real(i as f64 / n as f64));
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
             physics_step(&mut self.world, &mut self.filter);
             if sampled {
@@ -296,7 +296,7 @@ impl AssemblyEnv {
         };
         self.check_finite()?;
 
-        let dz_mm = (reached.translation.z - prev.translation.z) / M_PER_MM;
+        let dz_mm = (reached.translation.z - prev.translation.z) as f64 / M_PER_MM;
         let steps_taken = self.stats.steps + 1;
         let outcome = judge_step(
             &self.config.episode,
@@ -355,11 +355,11 @@ impl AssemblyEnv {
     /// The current state (eq. 1).
     pub fn observation(&self) -> Observation {
         let rel = self.hole_frame.inv_mul(&self.cmd);
-        let t = rel.translation / M_PER_MM;
-        let r = rel.rotation.to_scaled_axis();
+        let t = to_f64(rel.translation).map(|v| v / M_PER_MM);
+        let r = to_f64(rel.rotation.to_scaled_axis());
         let w = self.wrench;
         [
-            t.x, t.y, t.z, r.x, r.y, r.z, w[0], w[1], w[2], w[3], w[4], w[5],
+            t[0], t[1], t[2], r[0], r[1], r[2], w[0], w[1], w[2], w[3], w[4], w[5],
         ]
     }
 
@@ -369,15 +369,15 @@ impl AssemblyEnv {
         let rel = self
             .hole_frame
             .inv_mul(self.world.bodies[self.info.pegs].position());
-        let t = rel.translation / M_PER_MM;
-        let r = rel.rotation.to_scaled_axis();
-        [t.x, t.y, t.z, r.x, r.y, r.z]
+        let t = to_f64(rel.translation).map(|v| v / M_PER_MM);
+        let r = to_f64(rel.rotation.to_scaled_axis());
+        [t[0], t[1], t[2], r[0], r[1], r[2]]
     }
 
     /// Insertion depth of the peg group's sensor point below its tips-at-top pose, mm.
     pub fn peg_depth_mm(&self) -> f64 {
         let z = self.world.bodies[self.info.pegs].translation().z;
-        (self.hole_frame.translation.z - z) / M_PER_MM
+        (self.hole_frame.translation.z - z) as f64 / M_PER_MM
     }
 
     /// Every peg/block contact point after the last physics step (predicted ones included), in
@@ -397,12 +397,12 @@ impl AssemblyEnv {
             for m in pair.manifolds() {
                 let n = m.data.normal * sign;
                 for p in &m.points {
-                    let at = c1.position().transform_point(p.local_p1) / M_PER_MM;
+                    let at = to_f64(c1.position().transform_point(p.local_p1)).map(|v| v / M_PER_MM);
                     out.push(Contact {
-                        point_mm: [at.x, at.y, at.z],
-                        normal: [n.x, n.y, n.z],
-                        dist_mm: p.dist / M_PER_MM,
-                        impulse_n_s: p.data.impulse,
+                        point_mm: at,
+                        normal: to_f64(n),
+                        dist_mm: p.dist as f64 / M_PER_MM,
+                        impulse_n_s: p.data.impulse as f64,
                     });
                 }
             }
@@ -416,7 +416,7 @@ impl AssemblyEnv {
         for pair in self.world.narrow_phase.contact_pairs() {
             for m in pair.manifolds() {
                 for p in &m.points {
-                    worst = worst.max(-p.dist);
+                    worst = worst.max(-p.dist as f64);
                 }
             }
         }

@@ -10,11 +10,31 @@
 //! by default); `sensor::raw_wrench` carries its wrench to the sensor point.
 //! Rapier runs in SI metres; this module converts from the config's millimetres.
 
+use crate::Real;
 use crate::config::{GeometryConfig, PhysicsConfig, SimConfig};
-use rapier3d_f64::prelude::*;
+use crate::rapier::prelude::*;
 
 /// Metres per millimetre.
 pub const M_PER_MM: f64 = 1e-3;
+
+/// An f64 (the API's and the config's precision) as Rapier's scalar: the identity in the f64
+/// build, a rounding in the `f32` one.
+#[inline]
+pub fn real(x: f64) -> Real {
+    x as Real
+}
+
+/// A Rapier vector from f64 components.
+#[inline]
+pub fn vector(x: f64, y: f64, z: f64) -> Vector {
+    Vector::new(real(x), real(y), real(z))
+}
+
+/// A Rapier vector's components in f64.
+#[inline]
+pub fn to_f64(v: Vector) -> [f64; 3] {
+    [v.x as f64, v.y as f64, v.z as f64]
+}
 
 /// Handles and constants of a built scene.
 #[derive(Debug, Clone)]
@@ -30,7 +50,7 @@ pub struct SceneInfo {
     /// Peg group mass, kg.
     pub mass_kg: f64,
     /// Peg group centre of mass in the body (sensor) frame, m.
-    pub local_com_m: Vector,
+    pub local_com_m: [f64; 3],
     /// The coupling's compliance centre below the sensor point along the tool axis, m (the
     /// joint's anchor on both bodies is at (0, 0, −this) in their frames).
     pub compliance_centre_m: f64,
@@ -42,7 +62,7 @@ pub struct SceneInfo {
 
 /// The pose of the sensor point when the pegs are aligned with the holes at `depth_mm`.
 pub fn aligned_pose(geometry: &GeometryConfig, depth_mm: f64) -> Pose {
-    Pose::from_translation(Vector::new(
+    Pose::from_translation(vector(
         0.0,
         0.0,
         (geometry.tool_length_mm + geometry.peg_length_mm - depth_mm) * M_PER_MM,
@@ -65,13 +85,16 @@ fn layout_centre_mm(g: &GeometryConfig) -> [f64; 2] {
 pub fn integration_parameters(p: &PhysicsConfig) -> IntegrationParameters {
     let length_unit = 0.01;
     let mut ip = IntegrationParameters {
-        dt: p.dt_s,
+        dt: real(p.dt_s),
         num_solver_iterations: p.solver_iterations,
-        length_unit,
-        contact_softness: SpringCoefficients::new(p.contact_frequency_hz, p.contact_damping_ratio),
+        length_unit: real(length_unit),
+        contact_softness: SpringCoefficients::new(
+            real(p.contact_frequency_hz),
+            real(p.contact_damping_ratio),
+        ),
         static_contact_softness: SpringCoefficients::new(
-            p.contact_frequency_hz,
-            p.contact_damping_ratio,
+            real(p.contact_frequency_hz),
+            real(p.contact_damping_ratio),
         ),
         // Recycling keeps stale contact points up to 0.05·length_unit: more than the clearance.
         contact_recycling: false,
@@ -79,8 +102,8 @@ pub fn integration_parameters(p: &PhysicsConfig) -> IntegrationParameters {
         friction_model: FrictionModel::Coulomb,
         ..IntegrationParameters::default()
     };
-    ip.normalized_prediction_distance = p.prediction_distance_mm * M_PER_MM / length_unit;
-    ip.normalized_allowed_linear_error = p.allowed_linear_error_mm * M_PER_MM / length_unit;
+    ip.normalized_prediction_distance = real(p.prediction_distance_mm * M_PER_MM / length_unit);
+    ip.normalized_allowed_linear_error = real(p.allowed_linear_error_mm * M_PER_MM / length_unit);
     ip
 }
 
@@ -209,7 +232,7 @@ fn chamfer_walls_mm(g: &GeometryConfig, holes: &[[f64; 2]]) -> Vec<Vec<[f64; 3]>
 }
 
 fn v3_mm(a: [f64; 3]) -> Vector {
-    Vector::new(a[0] * M_PER_MM, a[1] * M_PER_MM, a[2] * M_PER_MM)
+    vector(a[0] * M_PER_MM, a[1] * M_PER_MM, a[2] * M_PER_MM)
 }
 
 /// Inertia of the peg cuboids about the coupling's compliance centre (the sensor point when
@@ -249,7 +272,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     let g = &config.geometry;
     let p = &config.physics;
     let mut world = PhysicsWorld::new();
-    world.gravity = Vector::new(0.0, 0.0, -p.gravity_m_s2);
+    world.gravity = vector(0.0, 0.0, -p.gravity_m_s2);
     world.integration_parameters = integration_parameters(p);
 
     // The world origin (x, y) is the sensor point: the flange axis crosses the layout there.
@@ -267,8 +290,12 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     let shapes = cuboids
         .iter()
         .map(|(c, he)| {
-            ColliderBuilder::cuboid(he[0] * M_PER_MM, he[1] * M_PER_MM, he[2] * M_PER_MM)
-                .translation(v3_mm(*c))
+            ColliderBuilder::cuboid(
+                real(he[0] * M_PER_MM),
+                real(he[1] * M_PER_MM),
+                real(he[2] * M_PER_MM),
+            )
+            .translation(v3_mm(*c))
         })
         .chain(wedges.iter().map(|w| {
             let pts: Vec<Vector> = w.iter().map(|p| v3_mm(*p)).collect();
@@ -276,7 +303,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         }));
     for col in shapes {
         let col = col
-            .friction(p.friction)
+            .friction(real(p.friction))
             .friction_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(col, Some(block));
     }
@@ -289,25 +316,25 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
             .can_sleep(false)
             // A pre-loaded peg that breaks free snaps across the clearance at ~0.3 m/s: more than
             // the prediction distance per step. Soft CCD predicts contacts along its velocity.
-            .soft_ccd_prediction(p.soft_ccd_mm * M_PER_MM),
+            .soft_ccd_prediction(real(p.soft_ccd_mm * M_PER_MM)),
     );
     let hs = g.peg_side_mm / 2.0;
     let peg_volume_m3 = (g.peg_side_mm * g.peg_side_mm * g.peg_length_mm) * 1e-9;
     let mass_each = peg_volume_m3 * g.peg_density_kg_m3;
     for q in &holes {
         let col = ColliderBuilder::cuboid(
-            hs * M_PER_MM,
-            hs * M_PER_MM,
-            g.peg_length_mm / 2.0 * M_PER_MM,
+            real(hs * M_PER_MM),
+            real(hs * M_PER_MM),
+            real(g.peg_length_mm / 2.0 * M_PER_MM),
         )
         .translation(v3_mm([
             q[0],
             q[1],
             -(g.tool_length_mm + g.peg_length_mm / 2.0),
         ]))
-        .density(g.peg_density_kg_m3)
+        .density(real(g.peg_density_kg_m3))
         .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
-        .friction(p.friction)
+        .friction(real(p.friction))
         .friction_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(col, Some(pegs));
     }
@@ -315,15 +342,15 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         world.bodies[pegs].set_additional_mass_properties(
             MassProperties::new(
                 Vector::ZERO,
-                g.holder_mass_kg,
-                Vector::splat(holder_inertia(g)),
+                real(g.holder_mass_kg),
+                Vector::splat(real(holder_inertia(g))),
             ),
             true,
         );
     }
     world.bodies[pegs].recompute_mass_properties_from_colliders(&world.colliders);
-    let mass_kg = world.bodies[pegs].mass();
-    let local_com_m = world.bodies[pegs].local_center_of_mass();
+    let mass_kg = world.bodies[pegs].mass() as f64;
+    let local_com_m = to_f64(world.bodies[pegs].local_center_of_mass());
 
     let ee = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(start));
 
@@ -339,7 +366,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     let anchor = if centre_m == 0.0 {
         Pose::IDENTITY
     } else {
-        Pose::from_translation(Vector::new(0.0, 0.0, -centre_m))
+        Pose::from_translation(vector(0.0, 0.0, -centre_m))
     };
     let mut joint = GenericJointBuilder::new(JointAxesMask::empty())
         .local_frame1(anchor)
@@ -360,7 +387,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         // Force-based: stiffness in N/m and N·m/rad, independent of the held mass.
         joint = joint
             .motor_model(axis, MotorModel::ForceBased)
-            .motor_position(axis, 0.0, k, c);
+            .motor_position(axis, 0.0, real(k), real(c));
     }
     let joint = world.insert_impulse_joint(ee, pegs, joint.build());
 

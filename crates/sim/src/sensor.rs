@@ -4,9 +4,9 @@
 //! robot flange, in the sensor (end-effector) frame, moments about the sensor point, N and N·m.
 //! A peg pushed −x by a hole wall reads Fx < 0; hanging pegs read Fz = −m·g before taring.
 
-use crate::scene::SceneInfo;
+use crate::scene::{SceneInfo, real, vector};
 use pead_controller::Vec6;
-use rapier3d_f64::prelude::*;
+use crate::rapier::prelude::*;
 
 /// Raw (untared) sensor wrench after the last physics step, N and N·m.
 ///
@@ -20,10 +20,10 @@ pub fn raw_wrench(world: &PhysicsWorld, info: &SceneInfo) -> Vec6 {
         .get(info.joint)
         .expect("coupling joint exists for the world's lifetime");
     let ip = &world.integration_parameters;
-    let inv_substep = ip.num_solver_iterations as f64 / ip.dt;
+    let inv_substep = ip.num_solver_iterations as f64 / ip.dt as f64;
     let mut w = [0.0; 6];
     for (i, m) in joint.data.motors.iter().enumerate() {
-        w[i] = m.impulse * inv_substep;
+        w[i] = m.impulse as f64 * inv_substep;
     }
     // The motors act at the compliance centre c = (0, 0, −d) in the flange frame; about the
     // sensor point the moment gains c × F = (d·Fy, −d·Fx, 0). Skipped at d = 0 so the presets
@@ -41,12 +41,12 @@ pub fn raw_wrench(world: &PhysicsWorld, info: &SceneInfo) -> Vec6 {
 pub fn gravity_wrench(world: &PhysicsWorld, info: &SceneInfo) -> Vec6 {
     let ee = &world.bodies[info.ee];
     let rot = *ee.rotation();
-    let weight_world = world.gravity * info.mass_kg;
+    let weight_world = world.gravity * real(info.mass_kg);
     // The pegs hang on the flange: the flange carries their weight, applied at their COM.
     let f = rot.inverse() * weight_world;
-    let com_in_sensor = info.local_com_m;
-    let m = com_in_sensor.cross(f);
-    [f.x, f.y, f.z, m.x, m.y, m.z]
+    let [cx, cy, cz] = info.local_com_m;
+    let m = vector(cx, cy, cz).cross(f);
+    [f.x, f.y, f.z, m.x, m.y, m.z].map(|v| v as f64)
 }
 
 /// Gravity-tared sensor wrench, N and N·m.

@@ -2,7 +2,8 @@
 #![allow(dead_code, missing_docs)]
 
 use pead_sim::{AssemblyEnv, SimConfig};
-use rapier3d_f64::prelude::*;
+use pead_sim::rapier::prelude::*;
+use pead_sim::scene::{real, to_f64};
 
 /// Penetration bound every physics test enforces: no tunnelling, no creeping into walls.
 pub const MAX_PENETRATION_M: f64 = 10e-6;
@@ -29,7 +30,7 @@ pub fn move_to(env: &mut AssemblyEnv, pose: Pose, steps: usize) -> f64 {
     let start = *env.world().bodies[ee].position();
     let mut worst: f64 = 0.0;
     for i in 1..=steps {
-        let p = start.lerp(&pose, i as f64 / steps as f64);
+        let p = start.lerp(&pose, real(i as f64 / steps as f64));
         env.world_mut().bodies[ee].set_next_kinematic_position(p);
         env.physics_step();
         worst = worst.max(env.max_penetration_m());
@@ -40,9 +41,9 @@ pub fn move_to(env: &mut AssemblyEnv, pose: Pose, steps: usize) -> f64 {
 /// Total contact wrench the block exerts on the peg group during the last step, N and N·m,
 /// moments about the sensor point, expressed in world axes.
 pub fn contact_wrench_on_pegs(env: &AssemblyEnv) -> [f64; 6] {
-    let dt = env.world().integration_parameters.dt;
-    let t = env.world().bodies[env.scene().pegs].translation();
-    let sensor_mm = [t.x * 1e3, t.y * 1e3, t.z * 1e3];
+    let dt = env.world().integration_parameters.dt as f64;
+    let t = to_f64(env.world().bodies[env.scene().pegs].translation());
+    let sensor_mm = [t[0] * 1e3, t[1] * 1e3, t[2] * 1e3];
     let mut out = [0.0; 6];
     for c in env.contacts() {
         let f: [f64; 3] = std::array::from_fn(|k| c.normal[k] * c.impulse_n_s / dt);

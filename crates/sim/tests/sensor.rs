@@ -3,7 +3,8 @@
 
 mod common;
 use pead_sim::{SimConfig, sensor};
-use rapier3d_f64::prelude::*;
+use pead_sim::rapier::prelude::*;
+use pead_sim::scene::vector;
 
 fn hanging(preset: &str) -> pead_sim::AssemblyEnv {
     let mut c = SimConfig::preset(preset).unwrap();
@@ -38,7 +39,7 @@ fn hanging_reads_weight(preset: &str) {
     assert!(raw[0].abs() < 1e-3 * mg && raw[1].abs() < 1e-3 * mg);
     // (COM − sensor) × (−m·g ẑ): the COM sits off the sensor in x and y.
     let c = info.local_com_m;
-    let expected = [c.y * -mg, -c.x * -mg, 0.0];
+    let expected = [c[1] * -mg, -c[0] * -mg, 0.0];
     for k in 0..2 {
         assert!(
             // 1 %, or 1e-9 N·m where the COM sits on the sensor's axis (expected 0).
@@ -74,9 +75,9 @@ fn deflection_under(preset: &str, load_axis: usize, load: f64) -> (Pose, [f64; 6
     common::move_to(&mut e, pose, 50);
     let mut v = [0.0; 3];
     v[load_axis % 3] = load;
-    let v = Vector::new(v[0], v[1], v[2]);
+    let v = vector(v[0], v[1], v[2]);
     let body = &mut e.world_mut().bodies[info.pegs];
-    let anchor = Pose::from_translation(Vector::new(0.0, 0.0, -info.compliance_centre_m));
+    let anchor = Pose::from_translation(vector(0.0, 0.0, -info.compliance_centre_m));
     if load_axis < 3 {
         let at = (*body.position() * anchor).translation;
         body.add_force_at_point(v, at, true);
@@ -108,7 +109,7 @@ fn coupling_matches_its_stiffness(preset: &str) {
         let (rel, w) = deflection_under(preset, axis, load);
         let r = rel.rotation.to_scaled_axis();
         let t = rel.translation;
-        let defl = [t.x, t.y, t.z, r.x, r.y, r.z];
+        let defl = [t.x, t.y, t.z, r.x, r.y, r.z].map(|v| v as f64);
         // The flange is pulled toward the load: a +load on the pegs reads +load.
         assert!(
             (w[axis] - load).abs() < 1e-3 * load,
