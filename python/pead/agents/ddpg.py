@@ -14,6 +14,7 @@ import torch.nn.functional as F_nn
 
 from pead.agents.nets import Actor, Critic
 from pead.agents.registry import off_policy
+from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
@@ -58,6 +59,13 @@ class DDPGConfig:
     old space, so its action gradient there is extrapolation (``diag/unexpressed_grad``); the
     hold lets exploration teach it the new directions before the actor follows it (0: the
     actor learns at once, as before; beyond the paper)."""
+    extend_adam: str = "fresh"
+    """Adam at a PEAD extension: "fresh" rebuilds it (as before), "carry" keeps its moments,
+    mapped onto the extended weights (``pead.learn.extend.adam_moments``; beyond the paper)."""
+
+    def __post_init__(self) -> None:
+        if self.extend_adam not in ("fresh", "carry"):
+            raise ConfigError(f"invalid config: ddpg.extend_adam = {self.extend_adam!r} (use fresh or carry)")
 
 
 class DDPGAgent:
@@ -168,9 +176,10 @@ class DDPGAgent:
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
         """PEAD: extend online and target actor/critic, the replay buffer's actions and the
-        exploration noise from l to m action dimensions. Adam is rebuilt: its second moments
-        are per-parameter statistics of gradients in the old coordinates and have no exact
-        image under the linear map, and a fresh Adam only costs a few bias-corrected steps."""
+        exploration noise from l to m action dimensions. Adam is rebuilt (``extend_adam``
+        "fresh"), or its moments are carried onto the extended weights ("carry")."""
+        old = {name: (getattr(self, name), list(net.parameters()))
+               for name, net in (("actor_opt", self.actor), ("critic_opt", self.critic))}
         for actor in (self.actor, self.actor_target):
             pead_extend.extend_actor(actor, ext)
         for critic in (self.critic, self.critic_target):
@@ -178,6 +187,9 @@ class DDPGAgent:
         self.buffer.map_actions(ext)
         self.noise_mean, self.noise_std = pead_extend.extend_gaussian_noise(self.noise_mean, self.noise_std, ext)
         self._make_optimizers()
+        if self.cfg.extend_adam == "carry":
+            for name, (opt, params) in old.items():
+                pead_extend.adam_moments(opt, params, getattr(self, name), ext)
 
 
 ALGO = off_policy("ddpg", DDPGConfig, DDPGAgent, "DDPG")

@@ -72,3 +72,45 @@ def extend_gaussian_noise(mean: np.ndarray, std: np.ndarray, ext: np.ndarray) ->
     sqrt(σ²·E²). For the paper's F this copies μ and σ into the slots."""
     e = np.asarray(ext)
     return np.asarray(mean) @ e, np.sqrt(np.asarray(std) ** 2 @ (e**2))
+
+
+def adam_moments(old_opt: torch.optim.Adam, old_params: list[torch.Tensor], new_opt: torch.optim.Adam,
+                 ext: np.ndarray) -> None:
+    """Carries Adam's state across an extension instead of restarting it. ``old_params`` are
+    the optimizer's parameters before the extension, in the order of ``new_opt``'s.
+
+    Why: a fresh Adam's first steps are lr·sign(g) for every weight at once (its bias-corrected
+    m/√v is ±1), a coherent jump of the whole network exactly when the critic has seen nothing
+    of the new directions. A carried v keeps the steps at the size training had settled to.
+
+    A parameter of unchanged shape keeps its state. An extended one gets the image of its
+    moments under the copy that E makes (``commutes_with_tanh``; anything else keeps the fresh
+    state): an actor output row copied from reduced action j into k_j slots sees, on tied data,
+    a gradient g_j / k_j, so m/k_j and v/k_j²; a critic action column sees the same gradient as
+    the column it was copied from (a_i = a_rd,j on tied data), so m and v are copied."""
+    e = np.asarray(ext)
+    src = e.argmax(axis=0)  # the reduced action each full slot copies
+    copies = e.sum(axis=1)[src]
+    new_params = [p for g in new_opt.param_groups for p in g["params"]]
+    if len(new_params) != len(old_params) or not commutes_with_tanh(e):
+        return
+    for old, new in zip(old_params, new_params):
+        state = old_opt.state.get(old)
+        if not state:
+            continue
+        moved: dict[str, torch.Tensor] = {}
+        for key, value in state.items():
+            if key == "step" or value.shape == new.shape:
+                moved[key] = value.clone()
+                continue
+            power = 2 if key == "exp_avg_sq" else 1
+            idx = torch.as_tensor(src, device=value.device)
+            if value.shape[0] != new.shape[0]:  # output rows (weight (l, h) or bias (l,))
+                scale = _t(copies.astype(float) ** -power, value).reshape(-1, *([1] * (value.dim() - 1)))
+                moved[key] = value.index_select(0, idx) * scale
+            elif value.dim() == 2 and value.shape[1] != new.shape[1]:  # action input columns
+                moved[key] = value.index_select(1, idx)
+            else:
+                break
+        else:
+            new_opt.state[new] = moved

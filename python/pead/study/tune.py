@@ -573,7 +573,7 @@ def tune(spec: TuneSpec, write_profile: bool = False, log: Any = print) -> TuneR
     fail_dead_trials(study, log)
     c = _counts(study)
     log(f"study {spec.name} ({spec.storage_url}): budget {spec.budget}, {c['complete'] + c['pruned']} finished; "
-        f"{spec.workers} at a time, each {len(spec.seeds)} run(s) of {spec.threads} thread(s); trials in {spec.out}/trials")
+        f"{spec.workers} at a time, each {len(spec.runs())} run(s) of {spec.threads} thread(s); trials in {spec.out}/trials")
     ctx = (RayTrials(spec.out, spec.trial_storage, spec.address, spec.threads, MAX_RETRIES)
            if spec.engine == "ray" else _processes())
     live: list[_Live] = []
