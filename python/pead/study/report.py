@@ -17,6 +17,10 @@ Metrics, per run and then mean ± std over seeds:
 Per group the report also gives the IQM of the final, mean and test reward with stratified-
 bootstrap 95 % intervals, and per claim a verdict by one rule (a one-sided t-test at α = 0.05)
 with the probability of improvement: both are ``pead.study.stats``, which defines them.
+
+Last comes issue 25's summary across plants (``plants_summary``, also report/summary.md): per
+claim, where it holds, ties and fails over plants × learners. ``study_summary`` gives it alone,
+over one sweep directory or several (``pead reproduce --summary``).
 """
 
 from __future__ import annotations
@@ -29,16 +33,19 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
+from pead._native import preset_names
+from pead.agents import ALGOS
 from pead.errors import ConfigError
-from pead.learn.rundir import RunDir, final_reward
+from pead.learn.rundir import RunDir, final_reward, non_default
 from pead.study.evaluation import CORNERS, corner_episode, fixed_k_hat, load_policy, run_episodes
 from pead.study.records import Group, GroupKey, RunRecord, Task, group_of
-from pead.study.stats import ALPHA, FAILS, HOLDS, NA, REPS, SEED, Comparison, Interval, expected_by_chance, iqm, \
+from pead.study.stats import ALPHA, FAILS, HOLDS, NA, REPS, SEED, TIE, Comparison, Interval, expected_by_chance, iqm, \
     paired, probability_of_improvement, welch
 from pead.study.sweep import run_summaries
 from pead.viz import plot_episode
 
 SMOOTH = 10
+PRESETS = preset_names()
 
 
 def _smooth(x: np.ndarray) -> np.ndarray:
@@ -60,11 +67,17 @@ def run_metrics(reward: np.ndarray) -> dict[str, float]:
             "episodes_to_90pct_gain": float(gain[0] + offset + 1) if len(gain) else float("nan")}
 
 
-def aggregate(sweep_dir: str | Path) -> dict[GroupKey, Group]:
-    """Per group: the runs' curves, metrics and evaluations."""
+def aggregate(sweep_dir: str | Path, *more: str | Path) -> dict[GroupKey, Group]:
+    """Per group: the runs' curves, metrics and evaluations, over one sweep directory or several
+    (``more``: a group takes its seeds from all of them; a run found twice, by name, counts once,
+    from the first directory that has it)."""
     groups: dict[GroupKey, Group] = {}
-    for s in run_summaries(sweep_dir):
-        reward = RunDir(Path(sweep_dir) / "runs" / s.name).progress()["reward"]
+    seen: set[str] = set()
+    for where, s in ((Path(d), s) for d in (sweep_dir, *more) for s in run_summaries(d)):
+        if s.name in seen:
+            continue
+        seen.add(s.name)
+        reward = RunDir(where / "runs" / s.name).progress()["reward"]
         m = run_metrics(reward)
         m.update(opt_ext_time_s=s.opt_time_s + s.extension_time_s, wall_time_s=s.wall_time_s,
                  extension_time_s=s.extension_time_s)
@@ -113,12 +126,14 @@ def _metric(g: Group, key: str) -> list[float]:
     return [r.metrics[key] for r in g.runs]
 
 
-def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, float]]]) -> list[dict[str, str]]:
+def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, float]]]) -> list[dict[str, Any]]:
     """The paper's claims, each comparing the groups it names, with values, a verdict by the one
     rule (``pead.study.stats``: Welch's t-test between groups of seeds, the paired one where seeds
     share test episodes) and the probability of improvement. ``fixed`` holds fixed K̂'s held-out
     statistics per task and test seed, so the force claims pair each trained run with fixed K̂ on
-    that run's own test episodes."""
+    that run's own test episodes. Each row is the table's text (``claim`` … ``verdict``) and, for
+    the summary across plants, ``name`` (the claim without its algorithm and task), ``algo``,
+    ``task``, ``test`` (the ``Comparison``) and ``poi`` (the ``Interval``)."""
     out = []
     for algo, task in sorted({(k.algo, k.task) for k in groups}):
         g3, g6 = groups.get(GroupKey(algo, "3d", "", task)), groups.get(GroupKey(algo, "6d", "", task))
@@ -133,7 +148,8 @@ def claims(groups: dict[GroupKey, Group], fixed: dict[Task, dict[int, dict[str, 
             poi: Interval = probability_of_improvement(a, b, sign)
             out.append({"claim": f"{tag}: {claim}", "metric": metric, "values": values,
                         "difference": test.describe(), "p_improvement": poi.describe(".2f"),
-                        "verdict": test.verdict})
+                        "verdict": test.verdict, "name": claim, "algo": algo, "task": task, "test": test,
+                        "poi": poi})
 
         def between(claim: str, a: Group | None, b: Group | None, names: str, key: str, sign: float,
                     label: str, unit: str = "", fmt: str = ".2f") -> None:
@@ -202,13 +218,16 @@ def report(sweep_dir: str | Path, fixed_episodes: int = 100) -> Path:
         raise ConfigError(f"{sweep_dir}: no finished runs under {sweep_dir}/runs (is it a sweep directory?)")
     tasks = sorted({k.task for k in groups})
     # Fixed K̂ on the same held-out episodes each run was tested on (``held_out_seed``).
-    fixed = {task: fixed_k_hat_by_seed(groups, task) for task in tasks}
+    fixed = fixed_k_hat_by_task(groups)
     _write_csv(out, groups)
     for task in tasks:
         _plot_fig6(groups, task, out / f"fig6_{task.slug}.png")
         _plot_corners(sweep_dir, groups, task, out / f"corners_{task.slug}.png")
     factors = {k: v for task in tasks for k, v in learned_factors(sweep_dir, groups, task).items()}
-    (out / "report.md").write_text(_markdown(sweep_dir, groups, fixed, claims(groups, fixed), factors))
+    verdicts = claims(groups, fixed)
+    across = plants_summary(verdicts)
+    (out / "summary.md").write_text(across)
+    (out / "report.md").write_text(_markdown(sweep_dir, groups, fixed, verdicts, factors) + "\n" + across)
     return out
 
 
@@ -218,6 +237,23 @@ def fixed_k_hat_by_seed(groups: dict[GroupKey, Group], task: Task) -> dict[int, 
     n = ev[0]["held_out"]["trained"]["episodes"]
     config = task.config()
     return {s: run_episodes(fixed_k_hat, task.preset, n, s, config=config) for s in sorted({e["seed"] for e in ev})}
+
+
+def fixed_k_hat_by_task(groups: dict[GroupKey, Group]) -> dict[Task, dict[int, dict[str, float]]]:
+    """``fixed_k_hat_by_seed`` for every task, each test-seed block run once per plant (preset
+    and env overrides): tasks that differ only in their learners' hyperparameters (DDPG's two
+    profiles on `paper`) share fixed K̂'s episodes."""
+    done: dict[tuple[str, str, int, int], dict[str, float]] = {}
+    out: dict[Task, dict[int, dict[str, float]]] = {}
+    for task in sorted({k.task for k in groups}):
+        blocks = sorted({(r.eval["seed"], r.eval["held_out"]["trained"]["episodes"])
+                         for k, g in groups.items() if k.task == task for r in g.runs})
+        config = task.config()
+        for seed, n in blocks:
+            if (task.preset, task.env, seed, n) not in done:
+                done[task.preset, task.env, seed, n] = run_episodes(fixed_k_hat, task.preset, n, seed, config=config)
+        out[task] = {seed: done[task.preset, task.env, seed, n] for seed, n in blocks}
+    return out
 
 
 def learned_factors(sweep_dir: Path, groups: dict[GroupKey, Group], task: Task) -> dict[GroupKey, np.ndarray]:
@@ -249,13 +285,81 @@ def aggregate_scores(groups: dict[GroupKey, Group]) -> dict[GroupKey, dict[str, 
     return {key: {name: iqm([score(r) for r in g.runs]) for name, score in SCORES.items()} for key, g in groups.items()}
 
 
-def chance_summary(verdicts: list[dict[str, str]]) -> str:
+def chance_summary(verdicts: list[dict[str, Any]]) -> str:
     """How many clear verdicts the table has, next to how many chance alone would give."""
     tested = [c["verdict"] for c in verdicts if c["verdict"] != NA]
     held, failed, chance = tested.count(HOLDS), tested.count(FAILS), expected_by_chance(len(tested))
     return (f"Of {len(tested)} verdicts with a test, {held} hold and {failed} do not hold. With no real difference "
             f"behind any of them, {len(tested)} × {ALPHA} = {chance:.3g} would hold by chance and as many would not "
             f"hold: {2 * chance:.3g} clear verdicts in all.")
+
+
+def profile_label(algo: str, task: Task) -> str:
+    """The profile a task's hyperparameters are, for the summary: "paper" when none differs from
+    the paper's, "tuned" when they are exactly the learner's tuned profile (as it is now), else
+    the hyperparameters themselves."""
+    if not task.hyper:
+        return "paper"
+    try:
+        tuned = non_default(ALGOS[algo].profile("tuned"))
+    except (ConfigError, KeyError):
+        return task.hyper
+    # Spelt as records.group_of spells a task's hyperparameters.
+    return "tuned" if task.hyper == ",".join(f"{algo}.{k}={v}" for k, v in sorted(tuned.items())) else task.hyper
+
+
+def _cell_order(c: dict[str, Any]) -> tuple[int, int, str]:
+    presets, algos = list(PRESETS), list(ALGOS)
+    preset, algo = c["task"].preset, c["algo"]
+    return (presets.index(preset) if preset in presets else len(presets),
+            algos.index(algo) if algo in algos else len(algos), profile_label(algo, c["task"]))
+
+
+def plants_summary(verdicts: list[dict[str, Any]]) -> str:
+    """Issue 25's summary: per claim of the paper (in ``claims``' order), where it holds, where it
+    is a tie and where it does not hold, then one line per plant × learner (and profile) with its
+    verdict, the difference of means with its 90 % interval and t-test, and the probability of
+    improvement with its 95 % interval. Plants are presets as they are: rows of tasks with env
+    overrides (extension.toml's re-priced overload) are left out."""
+    rows = [c for c in verdicts if not c["task"].env]
+    lines = ["## Claims × plants × learners", "",
+             "Per claim: where it holds, is a tie or does not hold, then one line per plant and learner "
+             "(with its profile). Seeds: per side (pairs, for the paired tests). The difference is signed so "
+             "that + is the claimed direction; the verdict rule is the Claims table's.", ""]
+    # Claims in ``claims``' order: that of the (algo, task) with the most of them, then the rest.
+    blocks: dict[tuple[str, Task], list[str]] = {}
+    for c in rows:
+        blocks.setdefault((c["algo"], c["task"]), []).append(c["name"])
+    fullest = max(blocks.values(), key=len, default=[])
+    names = sorted(dict.fromkeys(c["name"] for c in rows),
+                   key=lambda n: fullest.index(n) if n in fullest else len(fullest))
+    for name in names:
+        cells = sorted((c for c in rows if c["name"] == name), key=_cell_order)
+        label = {id(c): f"{c['task'].preset} {c['algo'].upper()} {profile_label(c['algo'], c['task'])}" for c in cells}
+        where = []
+        for verdict in (HOLDS, TIE, FAILS, NA):
+            these = [label[id(c)] for c in cells if c["verdict"] == verdict]
+            if these or verdict != NA:
+                where.append(f"{verdict} on {len(these)}" + (f" ({', '.join(these)})" if these else ""))
+        lines += [f"### {name}", "", "; ".join(where) + ".", "",
+                  "| plant | learner | seeds | verdict | difference [90 % CI]; t-test | P(improvement) [95 % CI] |",
+                  "|---|---|---|---|---|---|"]
+        lines += [f"| {c['task'].preset} | {c['algo'].upper()} {profile_label(c['algo'], c['task'])} | {c['test'].n} | "
+                  f"{c['verdict']} | {c['difference']} | {c['p_improvement']} |" for c in cells]
+        lines.append("")
+    lines += [chance_summary(rows), ""]
+    return "\n".join(lines)
+
+
+def study_summary(sweep_dirs: list[str | Path], fixed: dict[Task, dict[int, dict[str, float]]] | None = None) -> str:
+    """``plants_summary`` over one or more sweep directories (the study's, or its targets' if they
+    ran apart), their runs pooled by group (``aggregate``). ``fixed``: fixed K̂'s statistics per
+    task and test seed, run on the plants when not given (``fixed_k_hat_by_task``)."""
+    groups = {k: g for k, g in aggregate(*sweep_dirs).items() if not k.task.env}
+    if not groups:
+        raise ConfigError(f"{', '.join(map(str, sweep_dirs))}: no finished runs on a plant "
+                          "(is it the study's directory?)")
+    return plants_summary(claims(groups, fixed_k_hat_by_task(groups) if fixed is None else fixed))
 
 
 def _pooled(by_seed: dict[int, dict[str, float]]) -> dict[str, float]:
@@ -380,8 +484,10 @@ def _markdown(sweep_dir: Path, groups: dict[GroupKey, Group], fixed: dict[Task, 
     study = sweep_dir / "study.json"
     if study.exists():
         st = json.loads(study.read_text())
-        lines += ["", f"Study: {st['ran']} runs in {st['wall_min']:.1f} min wall on {st['cores']} cores "
-                  f"({st['engine']} engine)."]
+        for name, t in st.get("targets", {"": st}).items():  # pead reproduce --target: one entry each
+            lines += ["", f"{'Target ' + name if name else 'Study'}: {t['ran']} runs in {t['wall_min']:.1f} min wall "
+                      f"on {t['cores']} cores ({t['engine']} engine)"
+                      + (f", estimated {t['est_min']:.0f} min." if "est_min" in t else ".")]
     lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
               "ran on the same episodes."]
     lines += ["", "## Aggregate scores: IQM over seeds [stratified-bootstrap 95 % interval] (rliable)", "",
