@@ -253,29 +253,112 @@ def _report_cmd(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from pead.study.report import report
-    from pead.study.sweep import SPECS, load_spec, profiles_used, sweep
+    from pead.study.report import report, study_summary
+    from pead.study.storage import Storage
+    from pead.study.sweep import SPECS, STUDY_DIR, load_spec, profiles_used
 
+    if args.out and args.storage:
+        raise ConfigError("invalid arguments: give the study's place as --out DIR or --storage URI (one of them)")
+    if args.summary is not None:  # no training: the summary of what the study directories hold
+        dirs = args.summary or [args.storage or args.out or STUDY_DIR]
+        print(study_summary([Storage(d).mirror() for d in dirs]), end="")
+        return 0
+    if args.target:
+        return _reproduce_targets(args)
+    preset = args.preset or "paper"
     spec = Path(args.spec or SPECS["paper"])
-    out = args.out or f"runs/reproduce-{args.preset}"
-    overrides = _with_profile({"preset": args.preset}, args.profile)
+    where = args.storage or args.out or f"runs/reproduce-{preset}"
+    overrides = _with_profile({"preset": preset}, args.profile)
     if args.dry_run:
         name, runs = load_spec(spec, overrides)
         for r in runs:
             print(r.name)
-        print(f"study {name} on {args.preset}: {len(runs)} runs from {spec} into {out}/runs, profiles "
+        print(f"study {name} on {preset}: {len(runs)} runs from {spec} into {where}/runs, profiles "
               f"{profiles_used(runs)} (dry run: nothing trained)")
         return 0
-    t = time.perf_counter()
-    results = sweep(spec, out, args.engine, args.workers, args.address, overrides)
-    minutes = (time.perf_counter() - t) / 60
-    # The study's own wall time, for the report: a re-launch that only resumes says so by `ran`.
-    Path(out, "study.json").write_text(json.dumps(
-        {"preset": args.preset, "spec": str(spec), "engine": args.engine, "cores": os.cpu_count(),
-         "ran": len(results), "wall_min": round(minutes, 2)}, indent=2))
-    rep = report(out)
-    print(f"study on {args.preset}: {len(results)} runs in {minutes:.1f} min; report in {rep}/report.md")
+    store = _study_store(args, where)
+    results, entry = _timed_sweep(args, spec, where, overrides)
+    store.write_text("study.json", json.dumps({"preset": preset, **entry}, indent=2))
+    rep = report(_mirror(store))
+    print(f"study on {preset}: {len(results)} runs in {entry['wall_min']:.1f} min; report in {rep}/report.md")
     return 1 if any("error" in r for r in results) else 0
+
+
+def _reproduce_targets(args: argparse.Namespace) -> int:
+    """``pead reproduce --target NAME|all``: each target's runs into the one study directory,
+    then the report over all of it, whose summary is printed."""
+    from pead.study.report import report
+    from pead.study.storage import Storage
+    from pead.study.sweep import STUDY_DIR, TARGETS, load_target, profiles_used, target_table
+
+    given = [f for f, v in (("--preset", args.preset), ("--spec", args.spec), ("--profile", args.profile)) if v]
+    if given:
+        raise ConfigError(f"invalid arguments: {' and '.join(given)} with --target: a target's spec names its "
+                          "plants and profiles (use --spec SPEC for another study)")
+    targets = [load_target(n) for n in (TARGETS if args.target == "all" else [args.target])]
+    where = args.storage or args.out or STUDY_DIR
+    if args.dry_run:
+        store = Storage(where)
+        if len(targets) > 1:
+            print(target_table(targets, _workers(args, [r for t in targets for r in t.runs]), store.finished))
+            print(f"study v0.3: {len(targets)} targets into {where}/runs (dry run: nothing trained)")
+            return 0
+        t = targets[0]
+        for r in t.runs:
+            print(r.name)
+        print(f"target {t.name}: {len(t.runs)} runs ({sum(store.finished(r.name) for r in t.runs)} finished) from "
+              f"{t.path} into {where}/runs, est. {t.minutes(_workers(args, t.runs)):.0f} min on "
+              f"{_workers(args, t.runs)} workers, profiles {profiles_used(t.runs)} (dry run: nothing trained)")
+        return 0
+    store = _study_store(args, where)
+    failed = 0
+    for t in targets:
+        results, entry = _timed_sweep(args, t.path, where, None)
+        failed += sum("error" in r for r in results)
+        # Each target's own wall time, for the report, beside the others'.
+        study = json.loads(store.read_text("study.json")) if store.exists("study.json") else {}
+        done = study.get("targets", {}) | {t.name: {**entry, "est_min": round(t.minutes(_workers(args, t.runs)), 1)}}
+        store.write_text("study.json", json.dumps({"targets": done}, indent=2))
+        print(f"target {t.name}: {len(results)} runs in {entry['wall_min']:.1f} min")
+    rep = report(_mirror(store))
+    print((rep / "summary.md").read_text(), end="")
+    print(f"report in {rep}/report.md, summary in {rep}/summary.md")
+    return 1 if failed else 0
+
+
+def _study_store(args: argparse.Namespace, where: str) -> Any:
+    """The study's storage (``pead.study.storage.Storage``), checked writable when it is a path."""
+    from pead.study.storage import Storage, is_uri
+
+    if not is_uri(where):
+        _writable(where, "--storage" if args.storage else "--out", directory=True)
+    return Storage(where)
+
+
+def _mirror(store: Any) -> Path:
+    """The study as a local directory for its report, study.json (its wall times) included."""
+    local = store.mirror()
+    if store.local is None and store.exists("study.json"):
+        (local / "study.json").write_text(store.read_text("study.json"))
+    return local
+
+
+def _timed_sweep(args: argparse.Namespace, spec: Path, where: str,
+                 overrides: dict[str, Any] | None) -> tuple[list, dict]:
+    """Runs a study's sweep; returns its results and what study.json keeps of it: a re-launch that
+    only resumes says so by `ran`."""
+    from pead.study.sweep import sweep
+
+    t = time.perf_counter()
+    results = sweep(spec, where, args.engine, args.workers, args.address, overrides)
+    return results, {"spec": str(spec), "engine": args.engine, "cores": os.cpu_count(), "ran": len(results),
+                     "wall_min": round((time.perf_counter() - t) / 60, 2)}
+
+
+def _workers(args: argparse.Namespace, runs: list[Any]) -> int:
+    """The local workers a sweep of ``runs`` gets (``pead.study.sweep.sweep``'s default)."""
+    threads = max([int(r.train.get("threads", 1)) for r in runs] or [1])
+    return args.workers or max(1, (os.cpu_count() or 1) // threads)
 
 
 def _presets(text: str) -> str:
@@ -362,10 +445,23 @@ def main(argv: list[str] | None = None) -> int:
     _add_engine_args(sw)
     rp = command("report", "tables, Fig. 6 curves, Table I times and claim verdicts of a sweep")
     rp.add_argument("sweep_dir", help="a directory written by pead sweep, or its --storage URI")
-    rr = command("reproduce", "the paper's study (Fig. 6, Table I, Fig. 7/8) on one preset, then its report")
-    rr.add_argument("--preset", default="paper", choices=PRESETS, help="task preset (default: paper)")
+    rr = command("reproduce", "the paper's study (Fig. 6, Table I, Fig. 7/8) on one preset, or a target of "
+                              "study v0.3 (issue 25), then its report")
+    rr.add_argument("--preset", default=None, choices=PRESETS, help="task preset (default: paper)")
     rr.add_argument("--spec", default="", help="study spec (default: paper.toml, shipped with pead)")
-    rr.add_argument("--out", default="", help="sweep directory (default: runs/reproduce-PRESET)")
+    rr.add_argument("--target", default="", metavar="NAME",
+                    help="instead of --preset/--spec: one target of study v0.3 (pead/experiments/study-v03/NAME.toml), "
+                         "or all of them; every target writes into one directory (default: runs/study-v03), whose "
+                         "report is the whole study so far. `--target all --dry-run` lists them with their "
+                         "run counts and estimated minutes")
+    rr.add_argument("--out", default="", help="sweep directory (default: runs/reproduce-PRESET, or runs/study-v03 "
+                                              "with --target)")
+    rr.add_argument("--storage", default="", metavar="URI",
+                    help="instead of --out: where the study lives for workers that share no filesystem, a path "
+                         "or an fsspec/pyarrow URI (s3://bucket/study, file:///…), as for pead sweep (docs/scaling.md)")
+    rr.add_argument("--summary", nargs="*", default=None, metavar="DIR",
+                    help="train nothing: print the claims × plants × learners summary of the study directories "
+                         "DIR (paths or storage URIs; their runs pooled), default --out/--storage or runs/study-v03")
     rr.add_argument("--dry-run", action="store_true", help="list the study's runs and stop, training nothing")
     _add_profile_arg(rr, "every run's")
     _add_engine_args(rr)

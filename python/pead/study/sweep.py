@@ -23,7 +23,13 @@ Keys are ``algo``, ``eval_episodes``, the fields of ``TrainConfig`` (``out`` exc
 ``ALGO.*`` hyperparameters of any learner in ``pead.agents.ALGOS``; anything else is an error
 naming the key. ``profile = "paper"`` or ``"tuned"`` (a list to compare them) picks the values
 that ``ALGO.*`` keys are set over; without it each learner gets its default (``tuned`` where a
-search wrote one, else ``paper``: ``pead.agents.registry``). The paper's study and two more specs ship with pead (``SPECS``)."""
+search wrote one, else ``paper``: ``pead.agents.registry``). The paper's study and two more specs ship with pead (``SPECS``).
+
+Issue 25's study (v0.3) is too long for one sitting on 2 cores, so it ships as *targets*
+(``TARGETS``: the specs under ``experiments/study-v03/``), each a slice of the study that fits in
+an hour there. Every target writes into one sweep directory (``STUDY_DIR``), so a group may take
+its seeds from several targets, and the report over that directory is the whole study
+(``pead reproduce --target NAME``). ``estimate_minutes`` says how long a list of runs takes."""
 
 from __future__ import annotations
 
@@ -35,7 +41,7 @@ import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from pead import _toml as tomllib
 from pead.agents import ALGOS
@@ -47,8 +53,18 @@ from pead.study.evaluation import compare
 from pead.study.storage import Storage, synced_run
 
 TRAIN_FIELDS = {f.name: f for f in fields(TrainConfig) if f.name != "out"}
-#: The specs that ship with pead (package data): name → path, e.g. SPECS["paper"].
-SPECS = {p.stem: p for p in sorted((Path(__file__).resolve().parents[1] / "experiments").glob("*.toml"))}
+#: Where the specs that ship with pead live (package data; the repository's experiments/ links here).
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+#: The specs that ship with pead: name → path, e.g. SPECS["paper"].
+SPECS = {p.stem: p for p in sorted(EXPERIMENTS.glob("*.toml"))}
+#: Issue 25's study as targets (package data): name → spec, e.g. TARGETS["paper-ddpg"].
+TARGETS = {p.stem: p for p in sorted((EXPERIMENTS / "study-v03").glob("*.toml"))}
+#: Where every target of the study writes its runs, unless told otherwise.
+STUDY_DIR = "runs/study-v03"
+#: A run's minutes per training episode with one core to itself on the project's 2-core VM, from
+#: whole runs' costs there: DDPG ≈ 1 min per 300 episodes, TD3 and SAC 2–4 (3 here), PPO 2–2.5
+#: per 1200 (2.25 here). For estimates only; a learner missing here counts as the slowest.
+MINUTES_PER_EPISODE = {"ddpg": 1.0 / 300, "td3": 3.0 / 300, "sac": 3.0 / 300, "ppo": 2.25 / 1200}
 
 
 @dataclass(frozen=True)
@@ -118,6 +134,59 @@ def _build(settings: dict[str, Any], where: str) -> RunSpec:
     except (ConfigError, ValueError) as e:
         raise ConfigError(f"invalid spec: {where}: {e}") from None
     return run
+
+
+def run_minutes(run: RunSpec) -> float:
+    """A run's estimated minutes, by ``MINUTES_PER_EPISODE``."""
+    per_episode = MINUTES_PER_EPISODE.get(run.algo, max(MINUTES_PER_EPISODE.values()))
+    return per_episode * int(run.train.get("episodes", TRAIN_FIELDS["episodes"].default))
+
+
+def estimate_minutes(runs: list[RunSpec], workers: int = 2) -> float:
+    """Estimated wall minutes of a sweep of ``runs`` on ``workers`` workers: each run, in the
+    spec's order, goes to the worker that is free first, as the local engine's pool hands them out."""
+    if workers < 1:
+        raise ConfigError(f"invalid config: workers must be at least 1, got {workers}")
+    free = [0.0] * workers
+    for run in runs:
+        k = free.index(min(free))
+        free[k] += run_minutes(run)
+    return max(free)
+
+
+@dataclass(frozen=True)
+class Target:
+    """One target of the study: a spec of ``TARGETS`` and its runs."""
+
+    name: str
+    path: Path
+    runs: list[RunSpec]
+
+    def minutes(self, workers: int = 2) -> float:
+        """Estimated wall minutes on ``workers`` workers (``estimate_minutes``)."""
+        return estimate_minutes(self.runs, workers)
+
+
+def load_target(name: str) -> Target:
+    """A target by name; an unknown one is a ``ConfigError`` that lists them."""
+    if name not in TARGETS:
+        raise ConfigError(f"--target {name}: no such target (use all or one of {', '.join(TARGETS)})")
+    return Target(name, TARGETS[name], load_spec(TARGETS[name])[1])
+
+
+def target_table(targets: list[Target], workers: int = 2,
+                 finished: Callable[[str], bool] = lambda name: False) -> str:
+    """The targets as a table: runs, runs already finished (``finished(name)``) and estimated
+    minutes on ``workers`` workers, with the totals."""
+    lines = [f"{'target':<20} {'runs':>5} {'done':>5} {'est. min':>9}"]
+    for t in targets:
+        done = sum(bool(finished(r.name)) for r in t.runs)
+        lines.append(f"{t.name:<20} {len(t.runs):>5} {done:>5} {t.minutes(workers):>9.1f}")
+    runs = [r for t in targets for r in t.runs]
+    total = sum(t.minutes(workers) for t in targets)
+    done = sum(bool(finished(r.name)) for r in runs)
+    lines.append(f"{'all':<20} {len(runs):>5} {done:>5} {total:>9.1f}  ({total / 60:.1f} h on {workers} workers)")
+    return "\n".join(lines)
 
 
 def profiles_used(runs: list[RunSpec]) -> str:
