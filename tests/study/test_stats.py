@@ -132,3 +132,13 @@ def test_the_bootstrap_statistics_are_rliables_and_leave_numpys_generator_alone(
     iqm([1.0, 2.0, 3.0])
     probability_of_improvement([1.0, 2.0], [0.0, 3.0])
     assert np.random.rand() == first
+
+
+def test_a_difference_exact_up_to_round_off_is_exact_not_a_huge_t():
+    a = np.array([-6.27, 11.56, 3.3, -0.7, 9.1])
+    res = paired(a + 0.1, a)  # a + 0.1 − a is 0.1 only up to round-off
+    assert res.t == math.inf and res.p == 0.0 and res.verdict == "holds"
+    assert res.diff == pytest.approx(0.1, abs=1e-12)
+    # A real spread, however small against the values, is still tested.
+    spread = paired(a + 0.1 + np.array([0, 1e-6, -1e-6, 2e-6, 0]), a)
+    assert math.isfinite(spread.t) and spread.t > 1e4

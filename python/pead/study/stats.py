@@ -115,7 +115,7 @@ def welch(a: list[float] | np.ndarray, b: list[float] | np.ndarray, sign: float 
     if len(va) < 2 or len(vb) < 2:
         return NO_COMPARISON
     return _test(lambda alt: scipy.stats.ttest_ind(va, vb, equal_var=False, alternative=alt),
-                 va.mean() - vb.mean(), va.var(ddof=1) + vb.var(ddof=1) == 0, sign, False, min(len(va), len(vb)))
+                 va.mean() - vb.mean(), _exact(va, va, vb) and _exact(vb, va, vb), sign, False, min(len(va), len(vb)))
 
 
 def paired(a: list[float] | np.ndarray, b: list[float] | np.ndarray, sign: float = 1) -> Comparison:
@@ -126,8 +126,15 @@ def paired(a: list[float] | np.ndarray, b: list[float] | np.ndarray, sign: float
     if len(aa) < 2:
         return NO_COMPARISON
     d = aa - bb
-    return _test(lambda alt: scipy.stats.ttest_rel(aa, bb, alternative=alt), d.mean(), d.var(ddof=1) == 0,
+    return _test(lambda alt: scipy.stats.ttest_rel(aa, bb, alternative=alt), d.mean(), _exact(d, aa, bb),
                  sign, True, len(aa))
+
+
+def _exact(x: np.ndarray, *scale: np.ndarray) -> bool:
+    """True when ``x`` has no spread beyond the round-off of values at ``scale``'s magnitude
+    (a + 0.1 − a is not exactly 0.1 at every a): its t would be round-off over round-off."""
+    size = max(1.0, *(float(np.abs(v).max()) for v in scale))
+    return float(np.ptp(x)) <= 64 * np.finfo(float).eps * size
 
 
 def _test(run: Callable[[str], Any], diff: float, no_spread: bool, sign: float, is_paired: bool, n: int) -> Comparison:
