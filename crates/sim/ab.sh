@@ -4,7 +4,8 @@
 #   crates/sim/ab.sh A B [ROUNDS]
 #
 # A and B are git revisions (built from `git archive`, so the working tree, the index and other
-# people's edits are never touched) or `.` for the working tree as it is. Each build's
+# people's edits are never touched), `.` for the working tree as it is, or the path of an
+# already built `throughput` binary (used as it is). Each build's
 # `throughput` example is copied to /tmp/pead-ab/<name>, then the two run alternately ROUNDS
 # times (default 6), A first, and each round prints both `ctrl_steps_per_s_1t` and B / A.
 # The last line gives the medians and the median of the per-round ratios.
@@ -31,6 +32,10 @@ mkdir -p "$out"
 # build SIDE REV FEATURES RUSTFLAGS -> prints the binary's path
 build() {
     local side=$1 rev=$2 features=$3 flags=$4 src name
+    if [ -f "$rev" ] && [ -x "$rev" ]; then
+        echo "$rev"
+        return
+    fi
     if [ "$rev" = "." ]; then
         src=$root
         name=worktree

@@ -14,8 +14,8 @@
 
 use crate::Real;
 use crate::config::PhysicsConfig;
-use crate::scene::{M_PER_MM, real};
 use crate::rapier::prelude::*;
+use crate::scene::{M_PER_MM, real};
 
 /// Safety factor on the distance the approach speed covers in one step.
 pub const VELOCITY_FACTOR: f64 = 2.0;

@@ -14,15 +14,15 @@
 use crate::config::SimConfig;
 use crate::contact_filter::ContactFilter;
 use crate::error::SimError;
+use crate::rapier::prelude::*;
 use crate::rng::SplitMix64;
-use crate::scene::{self, M_PER_MM, SceneInfo, real, to_f64, vector};
+use crate::scene::{self, M_PER_MM, SceneInfo, from_real, real, to_f64, vector};
 use crate::sensor;
 use crate::sensor_model::SensorModel;
 use pead_controller::{
     EpisodeStats, Outcome, Vec6, compliance_step, dense_reward, judge_step, planner_output,
     sparse_reward,
 };
-use crate::rapier::prelude::*;
 
 /// The 12-D state of eq. 1: commanded robot pose relative to the hole frame (x, y, z in mm;
 /// rotation vector in rad; z = −commanded insertion depth) then the tared wrench (N, N·m).
@@ -296,7 +296,7 @@ impl AssemblyEnv {
         };
         self.check_finite()?;
 
-        let dz_mm = (reached.translation.z - prev.translation.z) as f64 / M_PER_MM;
+        let dz_mm = from_real(reached.translation.z - prev.translation.z) / M_PER_MM;
         let steps_taken = self.stats.steps + 1;
         let outcome = judge_step(
             &self.config.episode,
@@ -377,7 +377,7 @@ impl AssemblyEnv {
     /// Insertion depth of the peg group's sensor point below its tips-at-top pose, mm.
     pub fn peg_depth_mm(&self) -> f64 {
         let z = self.world.bodies[self.info.pegs].translation().z;
-        (self.hole_frame.translation.z - z) as f64 / M_PER_MM
+        from_real(self.hole_frame.translation.z - z) / M_PER_MM
     }
 
     /// Every peg/block contact point after the last physics step (predicted ones included), in
@@ -397,12 +397,13 @@ impl AssemblyEnv {
             for m in pair.manifolds() {
                 let n = m.data.normal * sign;
                 for p in &m.points {
-                    let at = to_f64(c1.position().transform_point(p.local_p1)).map(|v| v / M_PER_MM);
+                    let at =
+                        to_f64(c1.position().transform_point(p.local_p1)).map(|v| v / M_PER_MM);
                     out.push(Contact {
                         point_mm: at,
                         normal: to_f64(n),
-                        dist_mm: p.dist as f64 / M_PER_MM,
-                        impulse_n_s: p.data.impulse as f64,
+                        dist_mm: from_real(p.dist) / M_PER_MM,
+                        impulse_n_s: from_real(p.data.impulse),
                     });
                 }
             }
@@ -416,7 +417,7 @@ impl AssemblyEnv {
         for pair in self.world.narrow_phase.contact_pairs() {
             for m in pair.manifolds() {
                 for p in &m.points {
-                    worst = worst.max(-p.dist as f64);
+                    worst = worst.max(from_real(-p.dist));
                 }
             }
         }

@@ -8,14 +8,14 @@
 #[cfg(not(any(feature = "f64", feature = "f32")))]
 compile_error!("pead-sim needs one of the features `f64` (the default) or `f32`");
 
+/// Rapier's scalar (f64, or f32 with the `f32` feature). The API stays in f64 either way.
+pub use rapier::math::Real;
 /// The Rapier build in use: `rapier3d-f64` by default, `rapier3d` with the `f32` feature.
 /// Code that touches Rapier imports `crate::rapier::prelude::*`, so it is written once.
 #[cfg(feature = "f32")]
 pub use rapier3d as rapier;
 #[cfg(all(feature = "f64", not(feature = "f32")))]
 pub use rapier3d_f64 as rapier;
-/// Rapier's scalar (f64, or f32 with the `f32` feature). The API stays in f64 either way.
-pub use rapier::math::Real;
 
 pub mod config;
 pub mod contact_filter;

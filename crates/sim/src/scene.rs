@@ -20,8 +20,16 @@ pub const M_PER_MM: f64 = 1e-3;
 /// An f64 (the API's and the config's precision) as Rapier's scalar: the identity in the f64
 /// build, a rounding in the `f32` one.
 #[inline]
+#[allow(clippy::unnecessary_cast)] // the identity in the f64 build
 pub fn real(x: f64) -> Real {
     x as Real
+}
+
+/// Rapier's scalar as an f64 (exact in both builds).
+#[inline]
+#[allow(clippy::unnecessary_cast)] // the identity in the f64 build
+pub fn from_real(x: Real) -> f64 {
+    x as f64
 }
 
 /// A Rapier vector from f64 components.
@@ -33,7 +41,7 @@ pub fn vector(x: f64, y: f64, z: f64) -> Vector {
 /// A Rapier vector's components in f64.
 #[inline]
 pub fn to_f64(v: Vector) -> [f64; 3] {
-    [v.x as f64, v.y as f64, v.z as f64]
+    [from_real(v.x), from_real(v.y), from_real(v.z)]
 }
 
 /// Handles and constants of a built scene.
@@ -349,7 +357,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         );
     }
     world.bodies[pegs].recompute_mass_properties_from_colliders(&world.colliders);
-    let mass_kg = world.bodies[pegs].mass() as f64;
+    let mass_kg = from_real(world.bodies[pegs].mass());
     let local_com_m = to_f64(world.bodies[pegs].local_center_of_mass());
 
     let ee = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(start));

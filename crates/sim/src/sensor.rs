@@ -4,9 +4,9 @@
 //! robot flange, in the sensor (end-effector) frame, moments about the sensor point, N and N·m.
 //! A peg pushed −x by a hole wall reads Fx < 0; hanging pegs read Fz = −m·g before taring.
 
-use crate::scene::{SceneInfo, real, vector};
-use pead_controller::Vec6;
 use crate::rapier::prelude::*;
+use crate::scene::{SceneInfo, from_real, real, vector};
+use pead_controller::Vec6;
 
 /// Raw (untared) sensor wrench after the last physics step, N and N·m.
 ///
@@ -20,10 +20,10 @@ pub fn raw_wrench(world: &PhysicsWorld, info: &SceneInfo) -> Vec6 {
         .get(info.joint)
         .expect("coupling joint exists for the world's lifetime");
     let ip = &world.integration_parameters;
-    let inv_substep = ip.num_solver_iterations as f64 / ip.dt as f64;
+    let inv_substep = ip.num_solver_iterations as f64 / from_real(ip.dt);
     let mut w = [0.0; 6];
     for (i, m) in joint.data.motors.iter().enumerate() {
-        w[i] = m.impulse as f64 * inv_substep;
+        w[i] = from_real(m.impulse) * inv_substep;
     }
     // The motors act at the compliance centre c = (0, 0, −d) in the flange frame; about the
     // sensor point the moment gains c × F = (d·Fy, −d·Fx, 0). Skipped at d = 0 so the presets
@@ -46,7 +46,7 @@ pub fn gravity_wrench(world: &PhysicsWorld, info: &SceneInfo) -> Vec6 {
     let f = rot.inverse() * weight_world;
     let [cx, cy, cz] = info.local_com_m;
     let m = vector(cx, cy, cz).cross(f);
-    [f.x, f.y, f.z, m.x, m.y, m.z].map(|v| v as f64)
+    [f.x, f.y, f.z, m.x, m.y, m.z].map(from_real)
 }
 
 /// Gravity-tared sensor wrench, N and N·m.

@@ -1,9 +1,9 @@
 //! Helpers shared by the physics behaviour tests (included with `mod common;`).
 #![allow(dead_code, missing_docs)]
 
-use pead_sim::{AssemblyEnv, SimConfig};
 use pead_sim::rapier::prelude::*;
-use pead_sim::scene::{real, to_f64};
+use pead_sim::scene::{from_real, real, to_f64};
+use pead_sim::{AssemblyEnv, SimConfig};
 
 /// Penetration bound every physics test enforces: no tunnelling, no creeping into walls.
 pub const MAX_PENETRATION_M: f64 = 10e-6;
@@ -41,7 +41,7 @@ pub fn move_to(env: &mut AssemblyEnv, pose: Pose, steps: usize) -> f64 {
 /// Total contact wrench the block exerts on the peg group during the last step, N and N·m,
 /// moments about the sensor point, expressed in world axes.
 pub fn contact_wrench_on_pegs(env: &AssemblyEnv) -> [f64; 6] {
-    let dt = env.world().integration_parameters.dt as f64;
+    let dt = from_real(env.world().integration_parameters.dt);
     let t = to_f64(env.world().bodies[env.scene().pegs].translation());
     let sensor_mm = [t[0] * 1e3, t[1] * 1e3, t[2] * 1e3];
     let mut out = [0.0; 6];

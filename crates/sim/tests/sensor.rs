@@ -2,9 +2,9 @@
 //! tared, and the coupling behaves as the configured stiffness.
 
 mod common;
-use pead_sim::{SimConfig, sensor};
 use pead_sim::rapier::prelude::*;
-use pead_sim::scene::vector;
+use pead_sim::scene::{from_real, vector};
+use pead_sim::{SimConfig, sensor};
 
 fn hanging(preset: &str) -> pead_sim::AssemblyEnv {
     let mut c = SimConfig::preset(preset).unwrap();
@@ -109,7 +109,7 @@ fn coupling_matches_its_stiffness(preset: &str) {
         let (rel, w) = deflection_under(preset, axis, load);
         let r = rel.rotation.to_scaled_axis();
         let t = rel.translation;
-        let defl = [t.x, t.y, t.z, r.x, r.y, r.z].map(|v| v as f64);
+        let defl = [t.x, t.y, t.z, r.x, r.y, r.z].map(from_real);
         // The flange is pulled toward the load: a +load on the pegs reads +load.
         assert!(
             (w[axis] - load).abs() < 1e-3 * load,
