@@ -419,7 +419,7 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--eval-episodes", type=int, default=32, help="held-out test episodes (default: 32)")
     _add_profile_arg(demo, "the learner's")
     ev = command("eval", "a run vs fixed K̂ and its untrained policy: held-out seeds and corner errors")
-    ev.add_argument("run_dir", help="run directory holding config.json and checkpoint.pt")
+    ev.add_argument("run_dir", help="a run directory (its settings and checkpoint.pt)")
     ev.add_argument("--preset", default=None, choices=PRESETS, help="task preset (default: the run's)")
     ev.add_argument("--episodes", type=int, default=100, help="held-out test episodes (default: 100)")
     _add_record_args(ev)

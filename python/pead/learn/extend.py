@@ -13,7 +13,7 @@ After extension, for every state s and reduced action a_rd:
 
 from __future__ import annotations
 
-from typing import cast
+from typing import Sequence, cast
 
 import numpy as np
 import torch
@@ -74,7 +74,7 @@ def extend_gaussian_noise(mean: np.ndarray, std: np.ndarray, ext: np.ndarray) ->
     return np.asarray(mean) @ e, np.sqrt(np.asarray(std) ** 2 @ (e**2))
 
 
-def adam_moments(old_opt: torch.optim.Adam, old_params: list[torch.Tensor], new_opt: torch.optim.Adam,
+def adam_moments(old_opt: torch.optim.Adam, old_params: Sequence[torch.Tensor], new_opt: torch.optim.Adam,
                  ext: np.ndarray) -> None:
     """Carries Adam's state across an extension instead of restarting it. ``old_params`` are
     the optimizer's parameters before the extension, in the order of ``new_opt``'s.

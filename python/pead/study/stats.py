@@ -134,7 +134,7 @@ def _exact(x: np.ndarray, *scale: np.ndarray) -> bool:
     """True when ``x`` has no spread beyond the round-off of values at ``scale``'s magnitude
     (a + 0.1 − a is not exactly 0.1 at every a): its t would be round-off over round-off."""
     size = max(1.0, *(float(np.abs(v).max()) for v in scale))
-    return float(np.ptp(x)) <= 64 * np.finfo(float).eps * size
+    return bool(float(np.ptp(x)) <= 64 * np.finfo(float).eps * size)
 
 
 def _test(run: Callable[[str], Any], diff: float, no_spread: bool, sign: float, is_paired: bool, n: int) -> Comparison:
