@@ -31,3 +31,15 @@ def rng() -> np.random.Generator:
 
 def random_actions(rng: np.random.Generator, n: int, dim: int = 6) -> np.ndarray:
     return rng.uniform(-0.8, 0.8, (n, dim)).astype(np.float32)
+
+
+@pytest.fixture(autouse=True)
+def _sigint_handler_restored(request):
+    """A test that leaves Python's SIGINT handler replaced breaks Ctrl-C for every later test
+    (and, if pead did it, for the user's session): the handler after each test is the one before."""
+    import signal
+
+    before = signal.getsignal(signal.SIGINT)
+    yield
+    after = signal.getsignal(signal.SIGINT)
+    assert after is before, f"{request.node.nodeid} left the SIGINT handler {after!r} (was {before!r})"

@@ -2,6 +2,7 @@
 values just outside a range, and the most extreme values of the type, are ConfigErrors naming
 the key, raised at once; a valid but slow config warns; Ctrl-C interrupts a long call."""
 
+import contextlib
 import math
 import os
 import signal
@@ -86,28 +87,52 @@ def test_a_valid_but_slow_config_warns_before_building():
         AssemblyVecEnv(num_envs=1, config={"physics.solver_iterations": 32, "physics.pgs_iterations": 32}).close()
 
 
+@contextlib.contextmanager
+def _ctrl_c_after(delay_s: float, tmp_path):
+    """A user's Ctrl-C: SIGINT from another process, as a terminal sends it, so the press needs
+    nothing of this interpreter. If the block outlives 20 s, every thread's stack is written to
+    a file and shown in the failure, so an occurrence of the open bug below says where it hung."""
+    import faulthandler
+    import subprocess
+    import sys
+
+    stacks = tmp_path / "stacks.txt"
+    stacks.parent.mkdir(parents=True, exist_ok=True)
+    with stacks.open("w") as out:
+        faulthandler.dump_traceback_later(20, file=out)
+        presser = subprocess.Popen([sys.executable, "-c", f"import os, signal, time; time.sleep({delay_s}); "
+                                    f"os.kill({os.getpid()}, signal.SIGINT)"])
+        try:
+            yield stacks
+        finally:
+            faulthandler.cancel_dump_traceback_later()
+            presser.kill()  # a block that ended early must not get a stray SIGINT later
+            presser.wait()
+            out.flush()
+            if stacks.read_text():  # also when the test's timeout ended the block
+                pytest.fail("the call was not interrupted within 20 s; stacks then:\n" + stacks.read_text())
+
+
 @pytest.mark.timeout(60)
 @pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals reach the main thread")
 # A known open bug, not a fix: on a loaded 2-core VM (a training job or a build beside the suite)
 # the 2000-world construction was twice not interrupted within 60 s, also when SIGINT was sent
-# again every 0.5 s; alone it passes every time (3-4 s). Until its cause is found it may fail
-# without failing the suite; strict=False keeps it running and reports XPASS when it holds.
-@pytest.mark.xfail(strict=False, reason="Ctrl-C during a long VecSim construction is lost under CPU load (open bug)")
-def test_sigint_interrupts_a_long_native_call_within_two_seconds():
+# again every 0.5 s. Not reproduced since (7 runs under load, 1 full suite under load, 16.12.),
+# and no test leaves Python's SIGINT handler replaced (tests/conftest.py checks it after each).
+# strict=False keeps it running and reports XPASS when it holds; a failure now carries the
+# stacks of every thread (above).
+@pytest.mark.xfail(strict=False, reason="Ctrl-C during a long VecSim construction was lost under CPU load (open bug)")
+def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path):
     slow = {"physics.solver_iterations": 64, "physics.pgs_iterations": 64}
-    # Far longer than the test: 2000 such worlds take minutes to build.
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     t = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
+    # Far longer than the test: 2000 such worlds take minutes to build.
+    with _ctrl_c_after(0.3, tmp_path / "a"), pytest.raises(KeyboardInterrupt):
         AssemblyVecEnv(num_envs=2000, threads=1, config=slow)
     assert time.perf_counter() - t < 2.3
     env = AssemblyVecEnv(num_envs=16, threads=1, config=slow)
     env.reset(seed=0)
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     t = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
+    with _ctrl_c_after(0.3, tmp_path / "b"), pytest.raises(KeyboardInterrupt):
         for _ in range(10_000):  # each step of 16 such worlds takes seconds
             env.step(np.zeros((16, 6), np.float32))
     assert time.perf_counter() - t < 2.3
