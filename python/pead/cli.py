@@ -279,7 +279,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     store = _study_store(args, where)
     results, entry = _timed_sweep(args, spec, where, overrides)
     store.write_text("study.json", json.dumps({"preset": preset, **entry}, indent=2))
-    rep = report(_mirror(store))
+    rep = report(store.mirror())
     print(f"study on {preset}: {len(results)} runs in {entry['wall_min']:.1f} min; report in {rep}/report.md")
     return 1 if any("error" in r for r in results) else 0
 
@@ -320,7 +320,7 @@ def _reproduce_targets(args: argparse.Namespace) -> int:
         done = study.get("targets", {}) | {t.name: {**entry, "est_min": round(t.minutes(_workers(args, t.runs)), 1)}}
         store.write_text("study.json", json.dumps({"targets": done}, indent=2))
         print(f"target {t.name}: {len(results)} runs in {entry['wall_min']:.1f} min")
-    rep = report(_mirror(store))
+    rep = report(store.mirror())
     print((rep / "summary.md").read_text(), end="")
     print(f"report in {rep}/report.md, summary in {rep}/summary.md")
     return 1 if failed else 0
@@ -333,14 +333,6 @@ def _study_store(args: argparse.Namespace, where: str) -> Any:
     if not is_uri(where):
         _writable(where, "--storage" if args.storage else "--out", directory=True)
     return Storage(where)
-
-
-def _mirror(store: Any) -> Path:
-    """The study as a local directory for its report, study.json (its wall times) included."""
-    local = store.mirror()
-    if store.local is None and store.exists("study.json"):
-        (local / "study.json").write_text(store.read_text("study.json"))
-    return local
 
 
 def _timed_sweep(args: argparse.Namespace, spec: Path, where: str,

@@ -68,14 +68,16 @@ def test_a_run_syncs_at_each_checkpoint_and_on_leaving_summary_last(memory, tmp_
         assert sorted(p.name for p in again.iterdir()) == memory.files("runs/r")
 
 
-def test_a_stored_sweep_is_mirrored_for_the_report(memory, tmp_path):
+def test_a_stored_sweep_is_mirrored_for_the_report_with_its_study_wall_times(memory, tmp_path):
     for s in range(2):
         _fake_run(tmp_path / "local", f"d-{s}", s, 1.0 + s)
     for p in sorted((tmp_path / "local").rglob("*.*")):
         memory.put(p, str(p.relative_to(tmp_path / "local")))
     memory.write_text("sweep.json", json.dumps({"name": "x"}))
+    memory.write_text("study.json", json.dumps({"targets": {"t": {"wall_min": 3.0}}}))
     local = memory.mirror(tmp_path / "cache")
     assert json.loads((local / "sweep.json").read_text()) == {"name": "x"}
+    assert json.loads((local / "study.json").read_text())["targets"]["t"]["wall_min"] == 3.0
     assert [g.seeds for g in aggregate(local).values()] == [2]
     assert Storage(tmp_path / "local").mirror() == tmp_path / "local", "a path is read in place"
     with pytest.raises(ConfigError, match="no runs/"):

@@ -179,8 +179,8 @@ class Storage:
 
     def mirror(self, cache: str | Path | None = None) -> Path:
         """The sweep as a local directory, for ``pead report``: the path itself, or for a URI a
-        copy of its sweep.json and runs/ (refreshed) under ``cache`` (default
-        ``PEAD_CACHE`` or ~/.cache/pead, then storage/HASH)."""
+        copy of its sweep.json, study.json (a study's wall times) and runs/ (refreshed) under
+        ``cache`` (default ``PEAD_CACHE`` or ~/.cache/pead, then storage/HASH)."""
         if self.local is not None:
             return self.local
         if not self.exists("runs"):
@@ -189,8 +189,9 @@ class Storage:
                     / hashlib.sha1(self.location.encode()).hexdigest()[:12])
         shutil.rmtree(root / "runs", ignore_errors=True)
         self.pull("runs", root / "runs")
-        if self.exists("sweep.json"):
-            (root / "sweep.json").write_text(self.read_text("sweep.json"))
+        for name in ("sweep.json", "study.json"):
+            if self.exists(name):
+                (root / name).write_text(self.read_text(name))
         return root
 
 
