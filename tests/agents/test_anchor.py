@@ -1,7 +1,7 @@
-"""``anchor``: after a PEAD extension DDPG's actor can be held near the extended policy by a
-trust region. What it pins: the anchor is the exact extended policy, an anchored actor step moves
-the policy less than a free one on the same batch, a checkpoint carries the anchor, and without
-an extension (or with weight 0) there is none."""
+"""``anchor``: after a PEAD extension the deterministic actors (DDPG, TD3) can be held near the
+extended policy by a trust region (``pead.learn.extend.Anchor``). What it pins: the anchor is the
+exact extended policy, anchored updates move the policy less than free ones on the same batches,
+a checkpoint carries the anchor, and without the weight there is none."""
 
 import copy
 
@@ -10,16 +10,17 @@ import pytest
 import torch
 
 from pead import agents
-from pead.agents import ddpg
+from pead.agents import ddpg, td3
 from pead.errors import ConfigError
 
 from offpolicy_cases import FAST, Chain, fill_buffer, random_inputs
 
 PAPER = Chain("3d,6d")
+AGENTS = {"ddpg": ddpg.DDPGAgent, "td3": td3.TD3Agent}
 
 
-def _extended(anchor: float) -> ddpg.DDPGAgent:
-    agent = ddpg.DDPGAgent(12, PAPER.dim, 0.8, agents.get("ddpg").config({**FAST, "anchor": anchor}), 0)
+def _extended(name: str, anchor: float):
+    agent = AGENTS[name](12, PAPER.dim, 0.8, agents.get(name).config({**FAST, "anchor": anchor}), 0)
     fill_buffer(agent, PAPER.dim)
     for _ in range(20):
         agent.update(agent.buffer.sample(16))
@@ -27,37 +28,39 @@ def _extended(anchor: float) -> ddpg.DDPGAgent:
     return agent
 
 
-def test_the_anchor_is_the_extended_policy_and_holds_an_actor_step_closer_to_it():
+@pytest.mark.parametrize("name", sorted(AGENTS))
+def test_the_anchor_is_the_extended_policy_and_anchored_updates_stay_closer_to_it(name):
     x = random_inputs(PAPER.dim)[0].float()
-    anchored, free = _extended(10.0), _extended(0.0)
-    assert free.anchor_actor is None
+    anchored, free = _extended(name, 10.0), _extended(name, 0.0)
+    assert free.anchor.policy is None
     with torch.no_grad():
-        torch.testing.assert_close(anchored.anchor_actor(x), anchored.actor(x), rtol=0, atol=0)
-    batch = anchored.buffer.sample(64)
+        torch.testing.assert_close(anchored.anchor.policy(x), anchored.actor(x), rtol=0, atol=0)
+    batches = [anchored.buffer.sample(64) for _ in range(30)]
     moved = {}
-    for name, agent in (("anchored", anchored), ("free", free)):
+    for label, agent in (("anchored", anchored), ("free", free)):
         with torch.no_grad():
             before = agent.actor(x).clone()
-        for _ in range(30):
-            agent._actor_step(torch.as_tensor(batch.obs, dtype=torch.float32))
+        for b in batches:
+            agent.update(b)
         with torch.no_grad():
-            moved[name] = float((agent.actor(x) - before).pow(2).mean())
+            moved[label] = float((agent.actor(x) - before).pow(2).mean())
     assert 0 < moved["anchored"] < 0.5 * moved["free"], moved
 
 
-def test_a_checkpoint_carries_the_anchor():
+@pytest.mark.parametrize("name", sorted(AGENTS))
+def test_a_checkpoint_carries_the_anchor(name):
     x = random_inputs(PAPER.dim)[0].float()
-    agent = _extended(1.0)
+    agent = _extended(name, 1.0)
     for _ in range(10):
         agent.update(agent.buffer.sample(16))
-    state = copy.deepcopy(agent.state_dict())
-    fresh = ddpg.DDPGAgent(12, PAPER.dim, 0.8, agent.cfg, 1)
-    fresh.load_state_dict(state, PAPER.f, PAPER.ext)
+    fresh = AGENTS[name](12, 6, 0.8, agent.cfg, 1)
+    fresh.load_state_dict(copy.deepcopy(agent.state_dict()))
     with torch.no_grad():
-        np.testing.assert_array_equal(fresh.anchor_actor(x).numpy(), agent.anchor_actor(x).numpy())
-        assert not torch.equal(agent.anchor_actor(x), agent.actor(x)), "the actor moved, the anchor did not"
+        np.testing.assert_array_equal(fresh.anchor.policy(x).numpy(), agent.anchor.policy(x).numpy())
+        assert not torch.equal(agent.anchor.policy(x), agent.actor(x)), "the actor moved, the anchor did not"
 
 
-def test_a_negative_anchor_is_a_config_error_naming_it():
-    with pytest.raises(ConfigError, match=r"ddpg\.anchor"):
-        agents.get("ddpg").config({"anchor": -1.0})
+@pytest.mark.parametrize("name", sorted(AGENTS))
+def test_a_negative_anchor_is_a_config_error_naming_it(name):
+    with pytest.raises(ConfigError, match=rf"{name}\.anchor"):
+        agents.get(name).config({"anchor": -1.0})

@@ -64,13 +64,9 @@ class DDPGConfig:
     mapped onto the extended weights (``pead.learn.extend.adam_moments``; beyond the paper)."""
 
     anchor: float = 0.0
-    """After a PEAD extension, the weight of a trust region on the actor: the mean squared
-    distance between its action and that of the extended policy (frozen at the extension), times
-    the batch's mean |Q|, so that the weight does not depend on the reward's scale (TD3+BC's
-    normalisation, Fujimoto & Gu 2021: anchor 0.4 is their α = 2.5). Outside the old space the
-    critic has seen only exploration noise; an actor that follows its extrapolated gradient runs
-    to the box's corners (``diag/saturation_max``). The anchor lets it move only as far as the
-    critic's gain pays for (0: off; beyond the paper)."""
+    """After a PEAD extension, the weight of a trust region that holds the actor near the
+    extended policy (``pead.learn.extend.Anchor``; 0.4 is TD3+BC's α = 2.5; 0: off, as the
+    paper)."""
 
     def __post_init__(self) -> None:
         if self.anchor < 0:
@@ -100,7 +96,7 @@ class DDPGAgent:
         self.noise_mean = np.full(act_dim, cfg.noise_mean)
         self.noise_std = np.full(act_dim, cfg.noise_std)
         self.rng = seeds.noise
-        self.anchor_actor: Actor | None = None  # the policy at the last extension (``anchor``)
+        self.anchor = pead_extend.Anchor(cfg.anchor)
         self._make_optimizers()
 
     def _make_optimizers(self) -> None:
@@ -160,10 +156,7 @@ class DDPGAgent:
         a_pi = self.bound * torch.tanh(z) if self.actor.squash == "tanh" else z
         q = self.critic(obs, a_pi)
         pi_loss = -q.mean()
-        if self.anchor_actor is not None:
-            with torch.no_grad():
-                a_0 = self.anchor_actor(obs)
-            pi_loss = pi_loss + self.cfg.anchor * q.abs().mean().detach() * (a_pi - a_0).pow(2).mean()
+        pi_loss = pi_loss + self.anchor.penalty(obs, a_pi, q)
         if self.cfg.action_l2 > 0:
             pi_loss = pi_loss + self.cfg.action_l2 * z.pow(2).mean()
         self.actor_opt.zero_grad()
@@ -179,7 +172,7 @@ class DDPGAgent:
             "actor_target": self.actor_target.state_dict(), "critic_target": self.critic_target.state_dict(),
             "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
             "noise_mean": torch.as_tensor(self.noise_mean), "noise_std": torch.as_tensor(self.noise_std),
-            **({"anchor": self.anchor_actor.state_dict()} if self.anchor_actor is not None else {}),
+            **self.anchor.state_dict(),
         }
 
     def load_state_dict(self, state: dict, f: np.ndarray | None = None, ext: np.ndarray | None = None) -> None:
@@ -191,9 +184,7 @@ class DDPGAgent:
         for name in ("actor", "critic", "actor_target", "critic_target", "actor_opt", "critic_opt"):
             getattr(self, name).load_state_dict(state[name])
         self.noise_mean, self.noise_std = state["noise_mean"].numpy(), state["noise_std"].numpy()
-        if "anchor" in state:
-            self.anchor_actor = self.anchor_actor or copy.deepcopy(self.actor)
-            self.anchor_actor.load_state_dict(state["anchor"])
+        self.anchor.load_state_dict(state, self.actor)
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
         """PEAD: extend online and target actor/critic, the replay buffer's actions and the
@@ -207,8 +198,7 @@ class DDPGAgent:
             pead_extend.extend_critic(critic, f)
         self.buffer.map_actions(ext)
         self.noise_mean, self.noise_std = pead_extend.extend_gaussian_noise(self.noise_mean, self.noise_std, ext)
-        if self.cfg.anchor > 0:
-            self.anchor_actor = copy.deepcopy(self.actor).requires_grad_(False)
+        self.anchor.reset(self.actor)
         self._make_optimizers()
         if self.cfg.extend_adam == "carry":
             for name, (opt, params) in old.items():

@@ -17,6 +17,7 @@ import torch
 
 from pead.agents.nets import Actor, Critic
 from pead.agents.registry import off_policy
+from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
@@ -62,9 +63,16 @@ class TD3Config:
     actor_hold_episodes: int = 0
     """After a PEAD extension, episodes in which only the critics learn and the actor keeps its
     extended (exact) policy (``pead.agents.ddpg.DDPGConfig.actor_hold_episodes``)."""
+    anchor: float = 0.0
+    """After a PEAD extension, the weight of a trust region that holds the actor near the
+    extended policy (``pead.learn.extend.Anchor``; 0: off)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as the paper and cleanrl do);
     False explores with the untrained actor plus noise instead."""
+
+    def __post_init__(self) -> None:
+        if self.anchor < 0:
+            raise ConfigError(f"invalid config: td3.anchor = {self.anchor} (must be at least 0)")
 
 
 class TD3Agent:
@@ -86,6 +94,7 @@ class TD3Agent:
         self.smooth_clip = np.full(act_dim, cfg.noise_clip * bound)
         self.rng = seeds.noise
         self.updates = 0  # critic updates so far: the actor's delay counts them
+        self.anchor = pead_extend.Anchor(cfg.anchor)
         self._make_optimizers()
 
     def _make_optimizers(self) -> None:
@@ -136,7 +145,9 @@ class TD3Agent:
         self.updates += 1
         if self.updates % self.cfg.policy_delay == 0:
             if train_actor:
-                pi_loss = -self.critics.qf1(obs, self.actor(obs)).mean()
+                a_pi = self.actor(obs)
+                q = self.critics.qf1(obs, a_pi)
+                pi_loss = -q.mean() + self.anchor.penalty(obs, a_pi, q)
                 self.actor_opt.zero_grad()
                 pi_loss.backward()
                 self.actor_opt.step()
@@ -150,7 +161,7 @@ class TD3Agent:
         """Networks, targets, optimizers, noises and the update count (see ``pead.learn.checkpoint``)."""
         return {"act_dim": self.act_dim, "updates": self.updates,
                 **{name: getattr(self, name).state_dict()
-                   for name in ("actor", "actor_target", "critics", "actor_opt")},
+                   for name in ("actor", "actor_target", "critics", "actor_opt")}, **self.anchor.state_dict(),
                 **{name: torch.as_tensor(getattr(self, name)) for name in ("explore_std", "smooth_std", "smooth_clip")}}
 
     def load_state_dict(self, state: dict) -> None:
@@ -160,6 +171,7 @@ class TD3Agent:
         for name in ("explore_std", "smooth_std", "smooth_clip"):
             setattr(self, name, state[name].numpy())
         self.updates = int(state["updates"])
+        self.anchor.load_state_dict(state, self.actor)
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
         """PEAD: online and target actor (output rows, eq. 18), both critics and both critic
@@ -173,6 +185,7 @@ class TD3Agent:
         zero = np.zeros(len(self.explore_std))
         for name in ("explore_std", "smooth_std", "smooth_clip"):
             setattr(self, name, pead_extend.extend_gaussian_noise(zero, getattr(self, name), ext)[1])
+        self.anchor.reset(self.actor)
         self._make_optimizers()
 
 

@@ -13,6 +13,7 @@ After extension, for every state s and reduced action a_rd:
 
 from __future__ import annotations
 
+import copy
 from typing import Sequence, cast
 
 import numpy as np
@@ -114,3 +115,39 @@ def adam_moments(old_opt: torch.optim.Adam, old_params: Sequence[torch.Tensor], 
                 break
         else:
             new_opt.state[new] = moved
+
+
+class Anchor:
+    """A trust region toward the policy of the last extension, for the deterministic actors
+    (``anchor`` of DDPG and TD3; beyond the paper). Outside the old space the critic has seen
+    only exploration noise, so its action gradient there is extrapolation; an actor that follows
+    it runs to the box's corners. The penalty is ``weight`` times the batch's mean |Q| times the
+    mean squared distance to the anchor's action, so that the weight does not depend on the
+    reward's scale (TD3+BC's normalisation, Fujimoto & Gu 2021: weight 0.4 is their α = 2.5)."""
+
+    def __init__(self, weight: float) -> None:
+        self.weight = weight
+        self.policy: nn.Module | None = None
+
+    def reset(self, actor: nn.Module) -> None:
+        """At an extension: the extended (exact) actor becomes the anchor, if the weight is on."""
+        if self.weight > 0:
+            self.policy = copy.deepcopy(actor).requires_grad_(False)
+
+    def penalty(self, obs: torch.Tensor, a_pi: torch.Tensor, q: torch.Tensor) -> torch.Tensor | float:
+        """What the actor's loss adds for actions ``a_pi`` of value ``q`` (0 before an extension)."""
+        if self.policy is None:
+            return 0.0
+        with torch.no_grad():
+            a_0 = self.policy(obs)
+        return self.weight * q.abs().mean().detach() * (a_pi - a_0).pow(2).mean()
+
+    def state_dict(self) -> dict[str, dict[str, torch.Tensor]]:
+        """The anchor's weights under "anchor", for the agent's checkpoint (empty without one)."""
+        return {"anchor": self.policy.state_dict()} if self.policy is not None else {}
+
+    def load_state_dict(self, state: dict, actor: nn.Module) -> None:
+        """Restores the anchor from an agent's ``state``, shaped as ``actor``."""
+        if "anchor" in state:
+            self.policy = self.policy or copy.deepcopy(actor).requires_grad_(False)
+            self.policy.load_state_dict(state["anchor"])
