@@ -85,13 +85,58 @@ fn vec_only(config: &SimConfig) {
     sim.reset(&(0..envs as u64).collect::<Vec<_>>())
         .expect("seeds match");
     let actions = vec![[0.0; 6]; envs];
+    // Where two threads lose against two cores: `busy_s` sums each env step's own wall time
+    // (measured inside the worker), `in_step_s` is the wall time inside `step_autoreset`.
+    // busy / (in_step × threads) is the pool's utilisation (idle at the batch barrier and
+    // hand-off); busy / (steps × envs) is the mean env step, which grows when the two cores slow
+    // each other down (shared cache, memory, the host); wall − in_step is the caller's serial part.
+    let threads_n = sim.threads();
+    let (mut in_step_s, mut busy_s) = (0.0, 0.0);
+    // The idle time split by where it falls: before a worker's first env (waking it), between its
+    // envs (taking the next one), after its last (waiting at the barrier); and the barrier wait
+    // that longest-first on the *actual* costs would have left (the best any order can do).
+    let (mut lead_s, mut gap_s, mut tail_s, mut oracle_tail_s) = (0.0, 0.0, 0.0, 0.0);
     let t = Instant::now();
     for _ in 0..steps {
+        let c = Instant::now();
         sim.step_autoreset(&actions).expect("finite actions");
+        let call_s = c.elapsed().as_secs_f64();
+        in_step_s += call_s;
+        busy_s += sim.last_step_costs_s().iter().sum::<f64>();
+        let spans = sim.last_step_spans();
+        for w in 0..threads_n {
+            let mut mine: Vec<_> = spans.iter().filter(|s| s.worker == w).collect();
+            mine.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+            match (mine.first(), mine.last()) {
+                (Some(first), Some(last)) => {
+                    lead_s += first.start_s;
+                    tail_s += call_s - last.end_s;
+                    gap_s += mine
+                        .windows(2)
+                        .map(|p| p[1].start_s - p[0].end_s)
+                        .sum::<f64>();
+                }
+                _ => tail_s += call_s,
+            }
+        }
+        let mut costs: Vec<f64> = sim.last_step_costs_s().to_vec();
+        costs.sort_by(|a, b| b.total_cmp(a));
+        let mut load = vec![0.0f64; threads_n];
+        for c in &costs {
+            let k = (0..threads_n)
+                .min_by(|&a, &b| load[a].total_cmp(&load[b]))
+                .expect("at least one thread");
+            load[k] += c;
+        }
+        let makespan = load.iter().cloned().fold(0.0, f64::max);
+        oracle_tail_s += load.iter().map(|l| makespan - l).sum::<f64>();
     }
-    let rate = (steps * envs) as f64 / t.elapsed().as_secs_f64();
+    let wall_s = t.elapsed().as_secs_f64();
+    let rate = (steps * envs) as f64 / wall_s;
+    let env_step_us = busy_s * 1e6 / (steps * envs) as f64;
+    let utilisation = busy_s / (in_step_s * threads_n as f64);
     println!(
-        "{{\"envs\":{envs},\"threads\":{threads},\"steps\":{steps},\"ctrl_steps_per_s\":{rate:.1}}}"
+        "{{\"envs\":{envs},\"threads\":{threads},\"steps\":{steps},\"ctrl_steps_per_s\":{rate:.1},\"wall_s\":{wall_s:.4},\"in_step_s\":{in_step_s:.4},\"busy_s\":{busy_s:.4},\"env_step_us\":{env_step_us:.1},\"utilisation\":{utilisation:.4},\"lead_s\":{lead_s:.4},\"gap_s\":{gap_s:.4},\"tail_s\":{tail_s:.4},\"oracle_tail_s\":{oracle_tail_s:.4}}}"
     );
 }
 

@@ -43,6 +43,8 @@ pub struct VecSim {
     history: Vec<Option<Vec<Vec6>>>,
     /// Wall time of each env's last step, s: the scheduling order of the next one.
     step_cost_s: Vec<f64>,
+    /// When each env's last step ran, and on which worker (diagnostics of the pool's idle time).
+    step_span: Vec<StepSpan>,
     /// Whether any reset (or restore) has happened: stepping before one is an error.
     started: bool,
     pool: rayon::ThreadPool,
@@ -50,6 +52,19 @@ pub struct VecSim {
     /// env-level unit of work is bounded by the config's work budget, so a call stops within
     /// one unit per thread.
     interrupt: Arc<AtomicBool>,
+}
+
+/// When one env's step ran within its batch call: seconds from the call's start, and the pool
+/// worker that ran it. The gaps between a worker's spans, before its first and after its last are
+/// the time that worker idled in the call (`throughput --vec-only` sums them).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepSpan {
+    /// Index of the pool worker that stepped the env.
+    pub worker: usize,
+    /// Start of the env's step, s after the call began.
+    pub start_s: f64,
+    /// End of the env's step, s after the call began.
+    pub end_s: f64,
 }
 
 /// Per-env bookkeeping for NEXT_STEP autoreset.
@@ -134,6 +149,7 @@ impl VecSim {
             autoreset: vec![AutoresetState::default(); n],
             history: vec![Some(Vec::new()); n],
             step_cost_s: vec![0.0; n],
+            step_span: vec![StepSpan::default(); n],
             started: false,
             envs,
             pool,
@@ -249,7 +265,8 @@ impl VecSim {
         queue.sort_by(|(a, _), (b, _)| costs[*b].total_cmp(&costs[*a]));
         let queue = Mutex::new(queue.into_iter());
         let stop = &*self.interrupt;
-        let per_worker = self.pool.broadcast(|_| {
+        let call = Instant::now();
+        let per_worker = self.pool.broadcast(|ctx| {
             let mut done = Vec::new();
             loop {
                 if stop.load(Ordering::Relaxed) {
@@ -261,7 +278,14 @@ impl VecSim {
                 };
                 let t = Instant::now();
                 let r = Self::step_one(e, st, h, a, autoreset);
-                done.push((i, r, t.elapsed().as_secs_f64()));
+                let cost_s = t.elapsed().as_secs_f64();
+                let start_s = (t - call).as_secs_f64();
+                let span = StepSpan {
+                    worker: ctx.index(),
+                    start_s,
+                    end_s: start_s + cost_s,
+                };
+                done.push((i, r, cost_s, span));
             }
         });
         drop(queue);
@@ -270,8 +294,9 @@ impl VecSim {
         done.sort_by_key(|(i, ..)| *i);
         let results = done
             .into_iter()
-            .map(|(i, r, cost)| {
+            .map(|(i, r, cost, span)| {
                 self.step_cost_s[i] = cost;
+                self.step_span[i] = span;
                 r
             })
             .collect();
@@ -392,6 +417,18 @@ impl VecSim {
                 })
             })
             .collect()
+    }
+
+    /// Wall time of each env's last step (or autoreset), s: the costs that order the next
+    /// step's queue. Their sum over a step against the step's wall time × threads is the pool's
+    /// utilisation (`throughput --vec-only` prints it).
+    pub fn last_step_costs_s(&self) -> &[f64] {
+        &self.step_cost_s
+    }
+
+    /// When and on which worker each env's last step (or autoreset) ran.
+    pub fn last_step_spans(&self) -> &[StepSpan] {
+        &self.step_span
     }
 
     /// The environments (read-only).
