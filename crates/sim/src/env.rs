@@ -19,6 +19,7 @@ use crate::rng::SplitMix64;
 use crate::scene::{self, M_PER_MM, SceneInfo, from_real, real, to_f64, vector};
 use crate::sensor;
 use crate::sensor_model::SensorModel;
+use crate::wrist::WristSpring;
 use pead_controller::{
     EpisodeStats, Outcome, Vec6, compliance_step, dense_reward, judge_step, planner_output,
     sparse_reward,
@@ -90,10 +91,11 @@ struct Snapshot {
     islands: IslandManager,
     impulse_joints: ImpulseJointSet,
     multibody_joints: MultibodyJointSet,
+    wrist: WristSpring,
 }
 
 impl Snapshot {
-    fn take(w: &PhysicsWorld) -> Self {
+    fn take(w: &PhysicsWorld, wrist: WristSpring) -> Self {
         Self {
             bodies: w.bodies.clone(),
             colliders: w.colliders.clone(),
@@ -102,10 +104,12 @@ impl Snapshot {
             islands: w.islands.clone(),
             impulse_joints: w.impulse_joints.clone(),
             multibody_joints: w.multibody_joints.clone(),
+            wrist,
         }
     }
 
-    fn restore(&self, w: &mut PhysicsWorld) {
+    fn restore(&self, w: &mut PhysicsWorld, wrist: &mut WristSpring) {
+        *wrist = self.wrist;
         w.bodies.clone_from(&self.bodies);
         w.colliders.clone_from(&self.colliders);
         w.broad_phase.clone_from(&self.broad_phase);
@@ -140,13 +144,25 @@ pub struct AssemblyEnv {
     done: bool,
     error: Vec6,
     filter: ContactFilter,
+    /// The coupling's lagged state when it is applied outside the solver (`wrist`).
+    wrist: WristSpring,
 }
 
-/// Advances the world one physics step through the contact filter.
-fn physics_step(world: &mut PhysicsWorld, filter: &mut ContactFilter) {
+/// Advances the world one physics step through the contact filter (and, with the
+/// `wrist-outside-solver` feature, the coupling's spring wrench).
+fn physics_step(
+    world: &mut PhysicsWorld,
+    filter: &mut ContactFilter,
+    wrist: &mut WristSpring,
+    info: &SceneInfo,
+) {
     let before = *filter;
     filter.record(&world.bodies);
+    let saved = wrist.apply(world, info);
     world.step_with_events(&before, &());
+    if let Some(saved) = saved {
+        WristSpring::restore(world, info, saved);
+    }
 }
 
 impl AssemblyEnv {
@@ -155,10 +171,11 @@ impl AssemblyEnv {
         config.validate()?;
         let (mut world, info) = scene::build(&config);
         let mut filter = ContactFilter::new(&config.physics, info.pegs);
+        let mut wrist = WristSpring::default();
         for _ in 0..SETTLE_STEPS {
-            physics_step(&mut world, &mut filter);
+            physics_step(&mut world, &mut filter, &mut wrist, &info);
         }
-        let snapshot = Snapshot::take(&world);
+        let snapshot = Snapshot::take(&world, wrist);
         let hole_frame = scene::aligned_pose(&config.geometry, 0.0);
         let cmd = *world.bodies[info.ee].position();
         let wrench = sensor::tared_wrench(&world, &info);
@@ -179,6 +196,7 @@ impl AssemblyEnv {
             done: true,
             error: [0.0; 6],
             filter,
+            wrist,
         })
     }
 
@@ -200,7 +218,7 @@ impl AssemblyEnv {
     }
 
     fn start_episode(&mut self, error: &Vec6, seed: u64) -> Observation {
-        self.snapshot.restore(&mut self.world);
+        self.snapshot.restore(&mut self.world, &mut self.wrist);
         // The restored world is at rest: no velocity history to extrapolate.
         self.filter.record(&self.world.bodies);
         let start = *self.world.bodies[self.info.ee].position();
@@ -225,7 +243,12 @@ impl AssemblyEnv {
         for i in 1..=n {
             let pose = start.lerp(&cmd, real(i as f64 / n as f64));
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
-            physics_step(&mut self.world, &mut self.filter);
+            physics_step(
+                &mut self.world,
+                &mut self.filter,
+                &mut self.wrist,
+                &self.info,
+            );
             self.max_pen_m = self.max_pen_m.max(self.max_penetration_m());
         }
         self.cmd = cmd;
@@ -274,7 +297,12 @@ impl AssemblyEnv {
         for i in 1..=n {
             let pose = prev.lerp(&target, real(i as f64 / n as f64));
             self.world.bodies[self.info.ee].set_next_kinematic_position(pose);
-            physics_step(&mut self.world, &mut self.filter);
+            physics_step(
+                &mut self.world,
+                &mut self.filter,
+                &mut self.wrist,
+                &self.info,
+            );
             if sampled {
                 let w = sensor::tared_wrench(&self.world, &self.info);
                 self.sensor_model.update(&w);
@@ -349,7 +377,12 @@ impl AssemblyEnv {
     /// kinematic target, through the solver-contact filter. Tests and benchmarks that drive the
     /// world by hand use this rather than `world_mut().step()`, so they see the same physics.
     pub fn physics_step(&mut self) {
-        physics_step(&mut self.world, &mut self.filter);
+        physics_step(
+            &mut self.world,
+            &mut self.filter,
+            &mut self.wrist,
+            &self.info,
+        );
     }
 
     /// The current state (eq. 1).

@@ -28,6 +28,7 @@ pub mod sensor;
 pub mod sensor_model;
 pub mod validate;
 pub mod vec;
+pub mod wrist;
 
 pub use config::{GeometryConfig, InitConfig, PRESETS, PhysicsConfig, SimConfig};
 pub use env::{AssemblyEnv, Contact, Observation, StepInfo, StepResult};

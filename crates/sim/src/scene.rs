@@ -397,7 +397,13 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
             .motor_model(axis, MotorModel::ForceBased)
             .motor_position(axis, 0.0, real(k), real(c));
     }
-    let joint = world.insert_impulse_joint(ee, pegs, joint.build());
+    let mut joint = joint.build();
+    if crate::wrist::OUTSIDE_SOLVER {
+        // The motors keep their data for `wrist::WristSpring`; with no motor axis Rapier builds
+        // no row for them.
+        joint.motor_axes = JointAxesMask::empty();
+    }
+    let joint = world.insert_impulse_joint(ee, pegs, joint);
 
     let info = SceneInfo {
         ee,
