@@ -111,6 +111,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "actor_out_init": Choice((0.0, 3e-3)),
         "action_l2": Choice((0.0, 1e-3, 1e-2, 3e-2, 1e-1, 3e-1)),
         "actor_hold_episodes": Choice((0, 30)),
+        "anchor": Choice((0.0, 0.4, 2.0)),
     },
     "td3": {
         "actor_lr": LogUniform(3e-5, 3e-3),
@@ -123,6 +124,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "policy_noise": Uniform(0.05, 0.4),
         "policy_delay": IntRange(1, 3),
         "learning_starts_episode": Choice((5, 10, 20, 30)),
+        "anchor": Choice((0.0, 0.4, 2.0)),
     },
     "sac": {
         "actor_lr": LogUniform(3e-5, 3e-3),
