@@ -117,8 +117,9 @@ def _ctrl_c_after(delay_s: float, tmp_path):
 @pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals reach the main thread")
 # A known open bug, not a fix: on a loaded 2-core VM (a training job or a build beside the suite)
 # the 2000-world construction was twice not interrupted within 60 s, also when SIGINT was sent
-# again every 0.5 s. Not reproduced since (7 runs under load, 1 full suite under load, 16.12.),
-# and no test leaves Python's SIGINT handler replaced (tests/conftest.py checks it after each).
+# again every 0.5 s. Since: passed 7 runs under load and one loaded full suite, xfailed in another
+# loaded full suite (16.12.); no test leaves Python's SIGINT handler replaced (tests/conftest.py
+# checks it after each). Run the suite with --runxfail beside a training job to read its stacks.
 # strict=False keeps it running and reports XPASS when it holds; a failure now carries the
 # stacks of every thread (above).
 @pytest.mark.xfail(strict=False, reason="Ctrl-C during a long VecSim construction was lost under CPU load (open bug)")
