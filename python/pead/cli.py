@@ -467,8 +467,9 @@ def main(argv: list[str] | None = None) -> int:
     tu.add_argument("--preset", default="paper", type=_presets,
                     help="task preset, or several comma-separated (e.g. paper,paper-edge): a trial trains each, "
                          "and is scored on the one where it gains least over fixed K̂ (default: paper)")
-    tu.add_argument("--start-from", default="", choices=["", "tuned"],
-                    help="tuned: a new study's first trial is the learner's committed tuned profile")
+    tu.add_argument("--start-from", default="", choices=["", "paper", "tuned"],
+                    help="a new study's first trial is this profile of the learner: paper (its paper values, "
+                         "a baseline trial) or tuned (its committed tuned profile)")
     tu.add_argument("--env", default="", help="env config overrides, key=value,... (see `pead config`)")
     tu.add_argument("--seeds", default="100,101", help="run seeds of each trial, one run each (default: 100,101)")
     tu.add_argument("--eval-episodes", type=int, default=20,

@@ -235,6 +235,15 @@ def test_a_search_over_two_plants_scores_a_trial_by_its_least_gain_over_fixed_k_
         assert t.value == pytest.approx(min(gains.values()), abs=1e-12)
 
 
+def test_a_search_started_from_the_paper_profile_tries_the_papers_values_first(tmp_path):
+    out = tmp_path / "tune"
+    assert main(["tune", *TINY, "--budget", "1", "--start-from", "paper", "--out", str(out)]) == 0
+    study = optuna.load_study(study_name="ddpg-paper-3d-2ep", storage=f"sqlite:///{out / 'tune.db'}")
+    paper = ALGOS["ddpg"].profile("paper")
+    assert study.trials[0].params == {k: getattr(paper, k) for k in SPACES["ddpg"]}
+    assert study.trials[0].user_attrs["start_from"] == "paper"
+
+
 def test_tune_refuses_an_unknown_plant_a_repeated_one_or_a_start_without_a_profile(capsys):
     for argv, culprit in ((["--preset", "paper,nope"], "nope"), (["--preset", "paper,paper"], "--preset"),
                           (["--start-from", "tuned"], "no tuned profile")):

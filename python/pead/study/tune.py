@@ -241,8 +241,8 @@ class TuneSpec:
     trial_storage: str = ""
     """Ray: where trial runs live, a path or a storage URI (``pead.study.storage``; default OUT)."""
     start_from: str = ""
-    """"tuned": a new study's first trial is the learner's committed tuned profile (a search
-    that continues from it, rather than from nothing)."""
+    """A profile to try first: "tuned" (a search that continues from the committed profile) or
+    "paper" (the paper's values, so the search has them as a baseline trial)."""
 
     @property
     def name(self) -> str:
@@ -295,10 +295,10 @@ class TuneSpec:
         for p, s, _ in self.runs():
             self.train_config(s, "", p).check()
             tuning_seeds(s, self.eval_episodes)
-        if self.start_from not in ("", "tuned"):
-            raise ConfigError(f"--start-from {self.start_from}: use tuned (or leave it out)")
+        if self.start_from not in ("", "paper", "tuned"):
+            raise ConfigError(f"--start-from {self.start_from}: use paper or tuned (or leave it out)")
         if self.start_from:
-            ALGOS[self.algo].profile("tuned")  # a ConfigError if the learner has none yet
+            ALGOS[self.algo].profile(self.start_from)  # a ConfigError if the learner has no tuned one yet
         if self.engine not in ("local", "ray"):
             raise ConfigError(f"--engine {self.engine}: use local or ray")
         if self.engine == "local" and (self.trial_storage or self.address):
@@ -517,8 +517,8 @@ def open_study(spec: TuneSpec) -> Any:
                           f"{objective[key]!r}: resume it with its own settings, or use another --study-name")
     marker.write_text(json.dumps({"study": spec.name, "storage": url}, indent=2))
     if spec.start_from and not study.trials:
-        tuned = ALGOS[spec.algo].profile(spec.start_from)
-        study.enqueue_trial({k: getattr(tuned, k) for k in space_of(spec.algo)},
+        first = ALGOS[spec.algo].profile(spec.start_from)
+        study.enqueue_trial({k: getattr(first, k) for k in space_of(spec.algo)},
                             user_attrs={"start_from": spec.start_from})
     # Seeded by the study's length too, so a resumed search does not redraw the first trials.
     study.sampler = optuna.samplers.TPESampler(seed=spec.seed + len(study.trials), constant_liar=True)
