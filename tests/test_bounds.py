@@ -87,6 +87,20 @@ def test_a_valid_but_slow_config_warns_before_building():
         AssemblyVecEnv(num_envs=1, config={"physics.solver_iterations": 32, "physics.pgs_iterations": 32}).close()
 
 
+class _Press:
+    """When the Ctrl-C was sent and when the interrupted block ended, on the system-wide
+    monotonic clock, so the latency does not count the presser's start-up (seconds on a loaded
+    VM, where this test once failed without saying whether it was slow or hung)."""
+
+    pressed_s: float | None = None
+    ended_s: float | None = None
+
+    @property
+    def latency_s(self) -> float:
+        assert self.pressed_s is not None and self.ended_s is not None, "no Ctrl-C was sent"
+        return self.ended_s - self.pressed_s
+
+
 @contextlib.contextmanager
 def _ctrl_c_after(delay_s: float, tmp_path):
     """A user's Ctrl-C: SIGINT from another process, as a terminal sends it, so the press needs
@@ -98,16 +112,21 @@ def _ctrl_c_after(delay_s: float, tmp_path):
 
     stacks = tmp_path / "stacks.txt"
     stacks.parent.mkdir(parents=True, exist_ok=True)
+    press = _Press()
     with stacks.open("w") as out:
         faulthandler.dump_traceback_later(20, file=out)
+        # The time is printed before the kill, so a block the signal ended always finds it.
         presser = subprocess.Popen([sys.executable, "-c", f"import os, signal, time; time.sleep({delay_s}); "
-                                    f"os.kill({os.getpid()}, signal.SIGINT)"])
+                                    f"print(time.monotonic(), flush=True); os.kill({os.getpid()}, signal.SIGINT)"],
+                                   stdout=subprocess.PIPE, text=True)
         try:
-            yield stacks
+            yield press
         finally:
+            press.ended_s = time.monotonic()
             faulthandler.cancel_dump_traceback_later()
             presser.kill()  # a block that ended early must not get a stray SIGINT later
-            presser.wait()
+            printed = presser.communicate()[0].strip()
+            press.pressed_s = float(printed) if printed else None
             out.flush()
             if stacks.read_text():  # also when the test's timeout ended the block
                 pytest.fail("the call was not interrupted within 20 s; stacks then:\n" + stacks.read_text())
@@ -117,26 +136,24 @@ def _ctrl_c_after(delay_s: float, tmp_path):
 @pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals reach the main thread")
 # A known open bug, not a fix: on a loaded 2-core VM (a training job or a build beside the suite)
 # the 2000-world construction was twice not interrupted within 60 s, also when SIGINT was sent
-# again every 0.5 s. Since: passed 7 runs under load and one loaded full suite, xfailed in another
-# loaded full suite (16.12.); no test leaves Python's SIGINT handler replaced (tests/conftest.py
-# checks it after each). Run the suite with --runxfail beside a training job to read its stacks.
-# strict=False keeps it running and reports XPASS when it holds; a failure now carries the
-# stacks of every thread (above).
+# again every 0.5 s. Since: passed 7 runs under load and two loaded full suites, xfailed in another
+# loaded full suite (16.12.), where the limit counted the presser's start-up, so whether it was
+# slow or hung is unknown; no test leaves Python's SIGINT handler replaced (tests/conftest.py
+# checks it after each). The latency now counts from the press, and a hang dumps every thread's
+# stack into the failure. strict=False keeps it running and reports XPASS when it holds.
 @pytest.mark.xfail(strict=False, reason="Ctrl-C during a long VecSim construction was lost under CPU load (open bug)")
 def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path):
     slow = {"physics.solver_iterations": 64, "physics.pgs_iterations": 64}
-    t = time.perf_counter()
     # Far longer than the test: 2000 such worlds take minutes to build.
-    with _ctrl_c_after(0.3, tmp_path / "a"), pytest.raises(KeyboardInterrupt):
+    with _ctrl_c_after(0.3, tmp_path / "a") as press, pytest.raises(KeyboardInterrupt):
         AssemblyVecEnv(num_envs=2000, threads=1, config=slow)
-    assert time.perf_counter() - t < 2.3
+    assert press.latency_s < 2.0, f"construction interrupted {press.latency_s:.2f} s after Ctrl-C"
     env = AssemblyVecEnv(num_envs=16, threads=1, config=slow)
     env.reset(seed=0)
-    t = time.perf_counter()
-    with _ctrl_c_after(0.3, tmp_path / "b"), pytest.raises(KeyboardInterrupt):
+    with _ctrl_c_after(0.3, tmp_path / "b") as press, pytest.raises(KeyboardInterrupt):
         for _ in range(10_000):  # each step of 16 such worlds takes seconds
             env.step(np.zeros((16, 6), np.float32))
-    assert time.perf_counter() - t < 2.3
+    assert press.latency_s < 2.0, f"stepping interrupted {press.latency_s:.2f} s after Ctrl-C"
     # A half-done step leaves the batch inconsistent: it is closed, not silently corrupt.
     with pytest.raises(ClosedError):
         env.step(np.zeros((16, 6), np.float32))
