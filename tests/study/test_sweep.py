@@ -8,7 +8,7 @@ import pytest
 
 from pead.errors import ConfigError
 from pead.study.report import report
-from pead.study.sweep import SPECS, expand, load_spec, sweep
+from pead.study.sweep import SPECS, TARGETS, expand, load_spec, sweep
 
 TINY = """
 name = "tiny"
@@ -131,6 +131,14 @@ def test_the_specs_that_ship_with_pead_load_by_name():
     name, runs = load_spec("paper", {"preset": "hard"})
     # Per algorithm: 3-D and 6-D, and PEAD at three extension points, 5 seeds each.
     assert name == "paper" and len(runs) == 2 * (2 + 3) * 5 and {r.train["preset"] for r in runs} == {"hard"}
+
+
+def test_every_spec_and_study_target_that_ships_with_pead_loads():
+    # A shipped spec that names a profile or key the code no longer has fails here, not at a user's run.
+    for name in SPECS:
+        assert load_spec(name)[1], name
+    for name, path in TARGETS.items():
+        assert load_spec(str(path))[1], name
 
 
 def test_a_spec_error_names_the_file(tmp_path):
