@@ -57,12 +57,13 @@ def test_auto_extension_fires_on_a_plateau(tmp_path):
     assert [r["action_dim"] for r in rows[:4]] == [3] * 4 and rows[-1]["action_dim"] == 6
 
 
+# Correlated noise (noise_rho), so the resume also needs the noise's state from the checkpoint.
 SCRIPT = """
 import sys
 from pead.agents.ddpg import DDPGConfig, train
 from pead.learn.settings import TrainConfig
 train(TrainConfig(mode="pead", episodes=40, extend_at="12", num_envs=3, threads=1, out=sys.argv[1],
-                  checkpoint_every=8), DDPGConfig(learning_starts_episode=2, batch_size=16), resume=True)
+                  checkpoint_every=8), DDPGConfig(learning_starts_episode=2, batch_size=16, noise_rho=0.5), resume=True)
 """
 
 

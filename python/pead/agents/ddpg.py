@@ -18,6 +18,7 @@ from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
+from pead.learn.noise import Correlated
 from pead.learn.settings import RunSeeds, run_seeds
 
 __all__ = ["ALGO", "DDPGAgent", "DDPGConfig", "train"]
@@ -45,6 +46,10 @@ class DDPGConfig:
     """Mean μ of the Gaussian exploration noise N(μ, σ²I)."""
     noise_std: float = 0.2
     """σ of the exploration noise, in action units (paper silent)."""
+    noise_rho: float = 0.0
+    """Correlation of the exploration noise from one control step to the next, in [0, 1):
+    0 is white noise (as before); ρ gives sustained gain changes of ~1/(1 − ρ) steps, the
+    original DDPG's Ornstein-Uhlenbeck idea (``pead.learn.noise``; beyond the paper)."""
     learning_starts_episode: int = 30
     """Updates start after this many episodes (paper: 30)."""
     actor_out_init: float = 0.0
@@ -69,6 +74,8 @@ class DDPGConfig:
     paper)."""
 
     def __post_init__(self) -> None:
+        if not 0 <= self.noise_rho < 1:
+            raise ConfigError(f"invalid config: ddpg.noise_rho = {self.noise_rho} (must be in [0, 1))")
         if self.anchor < 0:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
         if self.extend_adam not in ("fresh", "carry"):
@@ -96,6 +103,7 @@ class DDPGAgent:
         self.noise_mean = np.full(act_dim, cfg.noise_mean)
         self.noise_std = np.full(act_dim, cfg.noise_std)
         self.rng = seeds.noise
+        self.noise = Correlated(cfg.noise_rho, self.rng)
         self.anchor = pead_extend.Anchor(cfg.anchor)
         self._make_optimizers()
 
@@ -128,7 +136,7 @@ class DDPGAgent:
         x = torch.as_tensor(obs, dtype=self.actor.out.weight.dtype, device=self.device)
         a = self.actor(x).cpu().numpy()
         if explore:
-            a = a + self.rng.normal(self.noise_mean, self.noise_std, a.shape)
+            a = a + self.noise.draw(self.noise_mean, self.noise_std, a.shape)
         return np.clip(a, -self.bound, self.bound).astype(np.float32)
 
     def update(self, batch: Batch, train_actor: bool = True) -> dict[str, torch.Tensor]:
@@ -172,7 +180,7 @@ class DDPGAgent:
             "actor_target": self.actor_target.state_dict(), "critic_target": self.critic_target.state_dict(),
             "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
             "noise_mean": torch.as_tensor(self.noise_mean), "noise_std": torch.as_tensor(self.noise_std),
-            **self.anchor.state_dict(),
+            **self.noise.state_dict(), **self.anchor.state_dict(),
         }
 
     def load_state_dict(self, state: dict, f: np.ndarray | None = None, ext: np.ndarray | None = None) -> None:
@@ -184,6 +192,7 @@ class DDPGAgent:
         for name in ("actor", "critic", "actor_target", "critic_target", "actor_opt", "critic_opt"):
             getattr(self, name).load_state_dict(state[name])
         self.noise_mean, self.noise_std = state["noise_mean"].numpy(), state["noise_std"].numpy()
+        self.noise.load_state_dict(state)
         self.anchor.load_state_dict(state, self.actor)
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
@@ -198,6 +207,7 @@ class DDPGAgent:
             pead_extend.extend_critic(critic, f)
         self.buffer.map_actions(ext)
         self.noise_mean, self.noise_std = pead_extend.extend_gaussian_noise(self.noise_mean, self.noise_std, ext)
+        self.noise.extend(ext)
         self.anchor.reset(self.actor)
         self._make_optimizers()
         if self.cfg.extend_adam == "carry":

@@ -21,6 +21,7 @@ from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
+from pead.learn.noise import Correlated
 from pead.learn.settings import RunSeeds, run_seeds
 from pead.learn.twinq import TwinQ
 
@@ -50,6 +51,9 @@ class TD3Config:
     paper 400 and 300)."""
     exploration_noise: float = 0.1
     """σ of the Gaussian exploration noise, as a fraction of the action bound (paper 0.1)."""
+    noise_rho: float = 0.0
+    """Step-to-step correlation of the exploration noise, in [0, 1): 0 is white (the paper's);
+    see ``pead.agents.ddpg.DDPGConfig.noise_rho`` (``pead.learn.noise``; beyond the paper)."""
     policy_noise: float = 0.2
     """σ of the target policy smoothing noise, as a fraction of the action bound (paper 0.2)."""
     noise_clip: float = 0.5
@@ -71,6 +75,8 @@ class TD3Config:
     False explores with the untrained actor plus noise instead."""
 
     def __post_init__(self) -> None:
+        if not 0 <= self.noise_rho < 1:
+            raise ConfigError(f"invalid config: td3.noise_rho = {self.noise_rho} (must be in [0, 1))")
         if self.anchor < 0:
             raise ConfigError(f"invalid config: td3.anchor = {self.anchor} (must be at least 0)")
 
@@ -93,6 +99,7 @@ class TD3Agent:
         self.smooth_std = np.full(act_dim, cfg.policy_noise * bound)
         self.smooth_clip = np.full(act_dim, cfg.noise_clip * bound)
         self.rng = seeds.noise
+        self.noise = Correlated(cfg.noise_rho, self.rng)
         self.updates = 0  # critic updates so far: the actor's delay counts them
         self.anchor = pead_extend.Anchor(cfg.anchor)
         self._make_optimizers()
@@ -111,7 +118,7 @@ class TD3Agent:
         x = torch.as_tensor(obs, dtype=self.actor.out.weight.dtype, device=self.device)
         a = self.actor(x).cpu().numpy()
         if explore:
-            a = a + self.rng.normal(0.0, self.explore_std, a.shape)
+            a = a + self.noise.draw(0.0, self.explore_std, a.shape)
         return np.clip(a, -self.bound, self.bound).astype(np.float32)
 
     def explore(self, obs: np.ndarray, warmup: bool) -> np.ndarray:
@@ -161,7 +168,8 @@ class TD3Agent:
         """Networks, targets, optimizers, noises and the update count (see ``pead.learn.checkpoint``)."""
         return {"act_dim": self.act_dim, "updates": self.updates,
                 **{name: getattr(self, name).state_dict()
-                   for name in ("actor", "actor_target", "critics", "actor_opt")}, **self.anchor.state_dict(),
+                   for name in ("actor", "actor_target", "critics", "actor_opt")},
+                **self.noise.state_dict(), **self.anchor.state_dict(),
                 **{name: torch.as_tensor(getattr(self, name)) for name in ("explore_std", "smooth_std", "smooth_clip")}}
 
     def load_state_dict(self, state: dict) -> None:
@@ -171,6 +179,7 @@ class TD3Agent:
         for name in ("explore_std", "smooth_std", "smooth_clip"):
             setattr(self, name, state[name].numpy())
         self.updates = int(state["updates"])
+        self.noise.load_state_dict(state)
         self.anchor.load_state_dict(state, self.actor)
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
@@ -185,6 +194,7 @@ class TD3Agent:
         zero = np.zeros(len(self.explore_std))
         for name in ("explore_std", "smooth_std", "smooth_clip"):
             setattr(self, name, pead_extend.extend_gaussian_noise(zero, getattr(self, name), ext)[1])
+        self.noise.extend(ext)
         self.anchor.reset(self.actor)
         self._make_optimizers()
 
