@@ -4,12 +4,17 @@ episodes 10 000 + E·s + i; the constants run on exactly those), with the one-si
 ``pead.study.stats``.
 
     .venv/bin/python scripts/learners_table.py runs/learners [more sweep dirs]
+    .venv/bin/python scripts/learners_table.py --diagnostics runs/anchor   # the learning diagnostics
 
-The best constant actions are ``action_search``'s (docs/physics.md, CMA-ES, 6-D space)."""
+The best constant actions are ``action_search``'s (docs/physics.md, CMA-ES, 6-D space).
+``--diagnostics`` prints instead, per group and as means over its seeds, the diagnostics of
+``pead.learn.diagnostics`` in the first 10-episode window after the extension (6-D and 3-D
+runs: after updates start) and in the last window of the run."""
 
 from __future__ import annotations
 
 import collections
+import csv
 import json
 import sys
 from dataclasses import asdict
@@ -27,17 +32,63 @@ BEST_6D = {"paper": [-0.722, -0.327, -0.800, 0.506, 0.800, 0.800],
            "hard": [0.300, 0.350, 0.300, 0.800, 0.800, -0.400]}
 
 
-def main() -> None:
+def groups_of(roots: list[str]) -> dict[tuple, list[dict]]:
+    """(algo, profile, preset, group label) → the summaries of its runs, each with its directory."""
     groups: dict[tuple, list[dict]] = collections.defaultdict(list)
-    for root in sys.argv[1:]:
+    for root in roots:
         for f in sorted(Path(root).glob("runs/*/summary.json")):
             d = json.loads(f.read_text())
+            d["dir"] = f.parent
             t = d["train"]
             mode = t["mode"] if t["mode"] != "pead" else f"pead @{t['extend_at']}"
             # What the run changed on top of its profile names its group.
             base = asdict(agents.get(d["algo"]).profile(t.get("profile", "paper")))
             extra = ", ".join(f"{k} {v}" for k, v in sorted(d["hyper"].items()) if base.get(k) != v)
             groups[(d["algo"], t.get("profile", ""), t["preset"], mode + (f" ({extra})" if extra else ""))].append(d)
+    return groups
+
+
+def _window(rows: list[dict], after: int) -> dict[str, float]:
+    """The first row at or after episode ``after`` whose diagnostics window has closed."""
+    for r in rows:
+        if int(r["episode"]) >= after and r.get("q_mean"):
+            return {k: float(r[k]) if r.get(k) else float("nan")
+                    for k in ("q_mean", "return_to_go_mean", "q_return_corr", "saturation_max", "unexpressed_grad")}
+    return {}
+
+
+def _mean(values: list[float]) -> str:
+    finite = [v for v in values if np.isfinite(v)]
+    return f"{np.mean(finite):.2f}" if finite else "–"
+
+
+def diagnostics(groups: dict[tuple, list[dict]]) -> None:
+    print("| learner (profile) | preset | group | first window: Q / return-to-go (corr), saturation, ∂Q/∂a outside F "
+          "| last window: the same |")
+    print("|---|---|---|---|---|")
+    for (algo, profile, preset, mode), runs in sorted(groups.items()):
+        cells = []
+        for which in ("first", "last"):
+            ws = []
+            for d in runs:
+                rows = list(csv.DictReader((d["dir"] / "progress.csv").open()))
+                t = d["train"]
+                hyper = {**asdict(agents.get(algo).profile(profile or "paper")), **d["hyper"]}
+                start = int(t["extend_at"]) if t["mode"] == "pead" else hyper.get("learning_starts_episode", 0)
+                # Rows repeat the last closed window: the first one wholly after `start` closes 10 later.
+                ws.append(_window(rows, start + 10) if which == "first" else _window(rows[-1:], 0))
+            m = {k: _mean([w[k] for w in ws]) for k in ws[0]} if all(ws) else {}
+            cells.append(f"{m['q_mean']} / {m['return_to_go_mean']} ({m['q_return_corr']}), "
+                         f"{m['saturation_max']}, {m['unexpressed_grad']}" if m else "–")
+        print(f"| {algo} ({profile}) | `{preset}` | {mode} | {cells[0]} | {cells[1]} |")
+
+
+def main() -> None:
+    roots = [a for a in sys.argv[1:] if a != "--diagnostics"]
+    groups = groups_of(roots)
+    if "--diagnostics" in sys.argv[1:]:
+        diagnostics(groups)
+        return
     cache: dict[tuple, tuple[float, float]] = {}
 
     def baseline(name: str, preset: str, seed: int, episodes: int) -> tuple[float, float]:
