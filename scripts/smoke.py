@@ -20,7 +20,7 @@ import pead
 #: Modules that need torch (the torch parts of the training layer, the algorithms and the
 #: study layer above them); everything else must not.
 NEEDS_TORCH = ("pead.agents", "pead.study", "pead.learn.run", "pead.learn.checkpoint", "pead.learn.extend",
-               "pead.learn.offpolicy", "pead.learn.twinq")
+               "pead.learn.noise", "pead.learn.offpolicy", "pead.learn.twinq")
 #: The study layer's statistics libraries (``pead.study.stats``): heavy, and not installed here.
 STATS_LIBS = ("scipy", "rliable")
 
