@@ -138,8 +138,9 @@ def _ctrl_c_after(delay_s: float, tmp_path):
 # the 2000-world construction was twice not interrupted within 60 s, also when SIGINT was sent
 # again every 0.5 s. Since: passed 7 runs under load and two loaded full suites, xfailed in another
 # loaded full suite (16.12.), where the limit counted the presser's start-up, so whether it was
-# slow or hung is unknown; no test leaves Python's SIGINT handler replaced (tests/conftest.py
-# checks it after each). The latency now counts from the press, and a hang dumps every thread's
+# slow or hung is unknown; on 17.12. it ran into its 60 s timeout in a clean-clone CI check
+# with nothing else running, so load is not the cause; no test leaves Python's SIGINT handler
+# replaced (tests/conftest.py checks it after each). The latency now counts from the press, and a hang dumps every thread's
 # stack into the failure. strict=False keeps it running and reports XPASS when it holds.
 @pytest.mark.xfail(strict=False, reason="Ctrl-C during a long VecSim construction was lost under CPU load (open bug)")
 def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path):

@@ -18,7 +18,11 @@ N = 2
 floats = st.sampled_from([np.float32, np.float64])
 others = st.sampled_from([np.float16, np.int32, np.int64, np.bool_, np.complex64])
 shapes = st.sampled_from([(N, 6), (N, 5), (N + 1, 6), (6,), (N, 6, 1), ()])
-values = st.floats(allow_nan=True, allow_infinity=True, width=32) | st.floats(-1.0, 1.0)
+# 32-bit and normal, so every value is exactly the element of a float32 or float64 array: a
+# wider one is an InvalidArgument, and a subnormal flushed to zero (a library in the process may
+# set flush-to-zero) is one too, both of the strategy, not of pead.
+values = (st.floats(allow_nan=True, allow_infinity=True, width=32, allow_subnormal=False)
+          | st.floats(-1.0, 1.0, width=32, allow_subnormal=False))
 
 
 def valid_obs(obs: np.ndarray) -> None:
