@@ -102,7 +102,7 @@ class _Press:
 
 
 @contextlib.contextmanager
-def _ctrl_c_after(delay_s: float, tmp_path):
+def _ctrl_c_after(delay_s: float, tmp_path, capsys=None):
     """A user's Ctrl-C: SIGINT from another process, as a terminal sends it, so the press needs
     nothing of this interpreter. If the block outlives 20 s, every thread's stack is written to
     a file and shown in the failure, so an occurrence of the open bug below says where it hung."""
@@ -129,6 +129,9 @@ def _ctrl_c_after(delay_s: float, tmp_path):
             press.pressed_s = float(printed) if printed else None
             out.flush()
             if stacks.read_text():  # also when the test's timeout ended the block
+                if capsys is not None:  # an xfail hides its message under -q: the stacks go to the log too
+                    with capsys.disabled():
+                        print("\nCtrl-C not answered within 20 s; stacks then:\n" + stacks.read_text(), flush=True)
                 pytest.fail("the call was not interrupted within 20 s; stacks then:\n" + stacks.read_text())
 
 
@@ -143,15 +146,15 @@ def _ctrl_c_after(delay_s: float, tmp_path):
 # replaced (tests/conftest.py checks it after each). The latency now counts from the press, and a hang dumps every thread's
 # stack into the failure. strict=False keeps it running and reports XPASS when it holds.
 @pytest.mark.xfail(strict=False, reason="Ctrl-C during a long VecSim construction was lost under CPU load (open bug)")
-def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path):
+def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path, capsys):
     slow = {"physics.solver_iterations": 64, "physics.pgs_iterations": 64}
     # Far longer than the test: 2000 such worlds take minutes to build.
-    with _ctrl_c_after(0.3, tmp_path / "a") as press, pytest.raises(KeyboardInterrupt):
+    with _ctrl_c_after(0.3, tmp_path / "a", capsys) as press, pytest.raises(KeyboardInterrupt):
         AssemblyVecEnv(num_envs=2000, threads=1, config=slow)
     assert press.latency_s < 2.0, f"construction interrupted {press.latency_s:.2f} s after Ctrl-C"
     env = AssemblyVecEnv(num_envs=16, threads=1, config=slow)
     env.reset(seed=0)
-    with _ctrl_c_after(0.3, tmp_path / "b") as press, pytest.raises(KeyboardInterrupt):
+    with _ctrl_c_after(0.3, tmp_path / "b", capsys) as press, pytest.raises(KeyboardInterrupt):
         for _ in range(10_000):  # each step of 16 such worlds takes seconds
             env.step(np.zeros((16, 6), np.float32))
     assert press.latency_s < 2.0, f"stepping interrupted {press.latency_s:.2f} s after Ctrl-C"
