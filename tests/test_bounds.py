@@ -102,10 +102,10 @@ class _Press:
 
 
 @contextlib.contextmanager
-def _ctrl_c_after(delay_s: float, tmp_path, capsys=None):
+def _ctrl_c_after(delay_s: float, tmp_path):
     """A user's Ctrl-C: SIGINT from another process, as a terminal sends it, so the press needs
     nothing of this interpreter. If the block outlives 20 s, every thread's stack is written to
-    a file and shown in the failure, so an occurrence of the open bug below says where it hung."""
+    a file and shown in the failure, so a hang says where it hung."""
     import faulthandler
     import subprocess
     import sys
@@ -129,32 +129,36 @@ def _ctrl_c_after(delay_s: float, tmp_path, capsys=None):
             press.pressed_s = float(printed) if printed else None
             out.flush()
             if stacks.read_text():  # also when the test's timeout ended the block
-                if capsys is not None:  # an xfail hides its message under -q: the stacks go to the log too
-                    with capsys.disabled():
-                        print("\nCtrl-C not answered within 20 s; stacks then:\n" + stacks.read_text(), flush=True)
                 pytest.fail("the call was not interrupted within 20 s; stacks then:\n" + stacks.read_text())
+
+
+@pytest.fixture
+def _foreground_sigint():
+    """Ctrl-C as in a terminal's foreground job. A suite launched in the background by a
+    non-interactive shell (``cmd &``, as a CI check or a nohup run is) inherits SIGINT ignored
+    (SIG_IGN), and Python then installs no handler, so the press this test sends would be
+    dropped by the kernel and the call would run on: the 60 s hangs once filed here as a bug.
+    The handler Python installs at a terminal's start is set for the test and the inherited
+    one put back after it."""
+    before = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
 
 
 @pytest.mark.timeout(60)
 @pytest.mark.skipif(threading.current_thread() is not threading.main_thread(), reason="signals reach the main thread")
-# A known open bug, not a fix: on a loaded 2-core VM (a training job or a build beside the suite)
-# the 2000-world construction was twice not interrupted within 60 s, also when SIGINT was sent
-# again every 0.5 s. Since: passed 7 runs under load and two loaded full suites, xfailed in another
-# loaded full suite (16.12.), where the limit counted the presser's start-up, so whether it was
-# slow or hung is unknown; on 17.12. it ran into its 60 s timeout in a clean-clone CI check
-# with nothing else running, so load is not the cause; no test leaves Python's SIGINT handler
-# replaced (tests/conftest.py checks it after each). The latency now counts from the press, and a hang dumps every thread's
-# stack into the failure. strict=False keeps it running and reports XPASS when it holds.
-@pytest.mark.xfail(strict=False, reason="Ctrl-C during a long VecSim construction was lost under CPU load (open bug)")
-def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path, capsys):
+def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path, _foreground_sigint):
     slow = {"physics.solver_iterations": 64, "physics.pgs_iterations": 64}
     # Far longer than the test: 2000 such worlds take minutes to build.
-    with _ctrl_c_after(0.3, tmp_path / "a", capsys) as press, pytest.raises(KeyboardInterrupt):
+    with _ctrl_c_after(0.3, tmp_path / "a") as press, pytest.raises(KeyboardInterrupt):
         AssemblyVecEnv(num_envs=2000, threads=1, config=slow)
     assert press.latency_s < 2.0, f"construction interrupted {press.latency_s:.2f} s after Ctrl-C"
     env = AssemblyVecEnv(num_envs=16, threads=1, config=slow)
     env.reset(seed=0)
-    with _ctrl_c_after(0.3, tmp_path / "b", capsys) as press, pytest.raises(KeyboardInterrupt):
+    with _ctrl_c_after(0.3, tmp_path / "b") as press, pytest.raises(KeyboardInterrupt):
         for _ in range(10_000):  # each step of 16 such worlds takes seconds
             env.step(np.zeros((16, 6), np.float32))
     assert press.latency_s < 2.0, f"stepping interrupted {press.latency_s:.2f} s after Ctrl-C"

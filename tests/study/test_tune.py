@@ -2,6 +2,7 @@
 without losing or re-running a finished trial, scores on tuning seeds that no training run
 and no report test uses, and searches only real hyperparameters."""
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -92,9 +93,12 @@ def test_a_search_killed_by_sigkill_resumes_without_losing_or_rerunning_a_finish
                 finished = done[0]  # killed while the next trial runs
                 break
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)
+        # A search that ended by itself has left no group to kill: say how it ended instead.
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
-    assert finished is not None, proc.stderr.read().decode()[-2000:]
+    assert finished is not None, (f"the search ended before a trial finished while another ran "
+                                  f"(exit {proc.returncode}):\n" + proc.stderr.read().decode()[-2000:])
     killed = [t.number for t in _study(out).trials if t.state == optuna.trial.TrialState.RUNNING]
     assert killed
     summary = out / "trials" / str(finished.number) / "s0" / "summary.json"
@@ -200,9 +204,15 @@ def test_a_trial_below_the_median_training_reward_is_pruned_and_its_runs_stopped
     pruned = [t for t in study.trials if t.state == optuna.trial.TrialState.PRUNED]
     assert pruned and len(study.trials) == 7
     assert f"{7 - len(pruned)} complete, {len(pruned)} pruned" in capsys.readouterr().out
-    for t in pruned:  # stopped at the report that pruned it: never finished, never scored
-        run = RunDir(out / "trials" / str(t.number) / "s0")
-        assert max(t.intermediate_values) < 8 and not run.is_finished()
+    for t in pruned:  # pruned at a report before its last episode
+        assert max(t.intermediate_values) < 8
+    # A run still training at the prune is stopped there, never finished or scored. One that
+    # ended between two polls (0.5 s; these runs are short, and on a loaded machine the driver
+    # polls late) keeps its summary: which of the two happens is timing, so both are pinned.
+    stopped = [t for t in pruned if t.user_attrs["stopped_runs"] == 1]
+    assert stopped, [t.user_attrs for t in pruned]
+    for t in pruned:
+        assert RunDir(out / "trials" / str(t.number) / "s0").is_finished() == (t not in stopped)
 
 
 def test_every_learner_has_a_search_space():

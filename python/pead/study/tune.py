@@ -443,7 +443,10 @@ class _Live:
     def done(self) -> bool:
         return all(p.exitcode is not None for p in self.procs)
 
-    def kill(self) -> None:
+    def kill(self) -> int:
+        """Stops the trial's runs; how many were still training (a run that ended between two
+        polls has already written its summary, and keeps it)."""
+        live = sum(p.exitcode is None for p in self.procs)
         for p in self.procs:
             p.terminate()
         for p in self.procs:
@@ -451,6 +454,7 @@ class _Live:
             if p.exitcode is None:
                 p.kill()
                 p.join()
+        return live
 
     def value(self) -> float | None:
         """The trial's objective once its runs are scored; None if one failed."""
@@ -606,7 +610,7 @@ def tune(spec: TuneSpec, write_profile: bool = False, log: Any = print) -> TuneR
             for t in list(live):
                 pruned_at = t.report()
                 if pruned_at is not None:
-                    t.kill()
+                    t.trial.set_user_attr("stopped_runs", t.kill())
                     study.tell(t.trial, state=state.PRUNED)
                     log(f"trial {t.trial.number}: pruned at episode {t.reported} (training reward {pruned_at:.3f})")
                 elif t.done():
