@@ -73,8 +73,10 @@ def test_every_ppo_mode_trains(tmp_path, mode, dims):
     assert (tmp_path / "reward.png").exists() and (tmp_path / "checkpoint.pt").exists()
 
 
-def test_ppo_resume_continues_bit_identically(tmp_path, monkeypatch):
-    cfg = ppo.PPOConfig(rollout_steps=16, epochs=2)
+@pytest.mark.parametrize("exploration", ["white", "sde"])
+def test_ppo_resume_continues_bit_identically(tmp_path, monkeypatch, exploration):
+    # gSDE's matrices and their stream are in the checkpoint (redrawn at episode ends and every 5 steps).
+    cfg = ppo.PPOConfig(rollout_steps=16, epochs=2, exploration=exploration, sde_sample_steps=5)
     kw = dict(mode="pead", extend_at="4", num_envs=2, threads=1, checkpoint_every=3)
     ref = ppo.train(tiny(tmp_path / "ref", episodes=12, **kw), cfg)
     real = Run.checkpoint

@@ -19,6 +19,7 @@ from torch import nn
 
 from pead.agents.nets import ObsScale
 from pead.agents.registry import Algo, StagePolicy
+from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import run as training
 from pead.learn.diagnostics import EpisodeTrace
@@ -51,6 +52,22 @@ class PPOConfig:
     """GAE λ (paper silent)."""
     init_log_std: float = -1.0
     """Initial log-std bias of the policy (σ ≈ 0.37 in action units)."""
+    exploration: str = "white"
+    """How the memory's actions are drawn from N(mu(s), σ(s)²): "white", a fresh draw each
+    step (the paper); "sde", generalized state-dependent exploration (gSDE, Raffin et al.
+    2021; beyond the paper): noise σ(s) ⊙ Θᵀ h(s)/|h(s)|, with h the policy's last hidden
+    layer and Θ a standard-normal matrix per env, redrawn at each episode start. For a fresh Θ
+    each action is N(mu(s), σ(s)²), the law the likelihood ratio uses (as gSDE does), but the
+    noise changes only as the state does: the compliance law integrates the gains, and a gain
+    change held over an episode moves the return where white noise averages out."""
+    sde_sample_steps: int = 0
+    """With "sde": Θ is also redrawn every this many steps (0: only at episode starts)."""
+
+    def __post_init__(self) -> None:
+        if self.exploration not in ("white", "sde"):
+            raise ConfigError(f"invalid config: ppo.exploration = {self.exploration!r} (use white or sde)")
+        if self.sde_sample_steps < 0:
+            raise ConfigError(f"invalid config: ppo.sde_sample_steps = {self.sde_sample_steps} (must be at least 0)")
 
 
 class GaussianActor(nn.Module):
@@ -68,8 +85,12 @@ class GaussianActor(nn.Module):
             self.log_std.bias.fill_(init_log_std)
 
     def forward(self, obs: torch.Tensor) -> torch.distributions.Normal:
+        return self.with_features(obs)[0]
+
+    def with_features(self, obs: torch.Tensor) -> tuple[torch.distributions.Normal, torch.Tensor]:
+        """The policy and its last hidden layer (gSDE's features)."""
         h = torch.tanh(self.fc2(torch.tanh(self.fc1(self.obs_scale(obs)))))
-        return torch.distributions.Normal(self.mu(h), self.log_std(h).clamp(-5, 1).exp())
+        return torch.distributions.Normal(self.mu(h), self.log_std(h).clamp(-5, 1).exp()), h
 
 
 class ValueNet(nn.Module):
@@ -107,10 +128,17 @@ class PPOAgent:
         return self.actor.mu.out_features
 
     @torch.no_grad()
-    def sample(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Actions and their log-probabilities under the old actor (the memory's policy)."""
-        dist = self.old_actor(torch.as_tensor(obs, dtype=torch.float32, device=self.device))
-        a = dist.sample()
+    def sample(self, obs: np.ndarray, theta: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Actions and their log-probabilities under the old actor (the memory's policy);
+        ``theta`` (envs × hidden × act): gSDE's noise matrices, else white noise."""
+        dist, h = self.old_actor.with_features(torch.as_tensor(obs, dtype=torch.float32, device=self.device))
+        if theta is None:
+            a = dist.sample()
+        else:
+            # A unit vector against a standard-normal matrix is standard normal: the same law.
+            u = h / h.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+            eps = torch.einsum("nh,nha->na", u, torch.as_tensor(theta, dtype=torch.float32, device=self.device))
+            a = dist.mean + dist.stddev * eps
         return a.cpu().numpy(), dist.log_prob(a).sum(-1).cpu().numpy()
 
     @torch.no_grad()
@@ -164,6 +192,45 @@ class PPOAgent:
         self._make_optimizers()
 
 
+class SdeNoise:
+    """gSDE's noise matrices Θ, one per env (``PPOConfig.exploration`` "sde"; ``theta`` is None
+    for white noise). They come from the run's noise stream, which PPO uses for nothing else,
+    so white-noise runs draw exactly what they drew before."""
+
+    def __init__(self, cfg: PPOConfig, n: int, act_dim: int, rng: np.random.Generator, state: dict | None) -> None:
+        self.on, self.every, self.hidden, self.rng = cfg.exploration == "sde", cfg.sde_sample_steps, cfg.hidden, rng
+        self.theta: np.ndarray | None = None
+        self.steps = 0
+        if state:
+            training.set_rng_state(rng, state["rng"])
+            self.theta, self.steps = state["theta"].numpy(), int(state["steps"])
+        elif self.on:
+            self.theta = np.zeros((n, self.hidden, act_dim))
+            self.redraw(range(n), act_dim)
+
+    def redraw(self, envs, act_dim: int) -> None:
+        """New Θ for ``envs`` (all of them after an extension, whose Θ has the new width)."""
+        if not self.on:
+            return
+        assert self.theta is not None
+        if self.theta.shape[2] != act_dim:
+            self.theta = np.zeros(self.theta.shape[:2] + (act_dim,))
+        for i in envs:
+            self.theta[i] = self.rng.standard_normal((self.hidden, act_dim))
+
+    def step(self, ended: np.ndarray, act_dim: int) -> None:
+        """After a step: envs whose episode ended draw anew, and all every ``sde_sample_steps``."""
+        self.steps += 1
+        if self.on:
+            assert self.theta is not None
+            self.redraw(range(len(self.theta)) if self.every and self.steps % self.every == 0 else ended, act_dim)
+
+    def state_dict(self) -> dict | None:
+        if not self.on:
+            return None
+        return {"theta": torch.from_numpy(self.theta), "steps": self.steps, "rng": training.rng_state(self.rng)}
+
+
 def gae(rew: np.ndarray, val: np.ndarray, next_val: np.ndarray, term: np.ndarray, end: np.ndarray,
         valid: np.ndarray, gamma: float, lam: float) -> np.ndarray:
     """GAE over a (T, n) memory. Terminations cut the bootstrap; truncations (and the memory's
@@ -210,17 +277,19 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
         obs = env.reset(seed=seeds.envs)[0]
         ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
     n, T = tc.num_envs, cfg.rollout_steps
+    sde = SdeNoise(cfg, n, agent.act_dim, seeds.noise, st.get("sde") if st else None)
     while run.episodes < tc.episodes:
         # Right after a sync, before the next memory is sampled: the paper's extension moment.
         if plan.due(k, run.rows, stage_start, rule):
             k, dt = training.extend_stage(plan, k, agent, env, trace)
             stage_start, ext_time = run.episodes, ext_time + dt
+            sde.redraw(range(n), agent.act_dim)
         d = agent.act_dim
         m = {key: np.zeros((T, n) + shape, np.float32) for key, shape in
              (("obs", (12,)), ("next", (12,)), ("act", (d,)), ("logp", ()), ("rew", ()), ("term", ()),
               ("end", ()), ("valid", ()))}
         for t in range(T):
-            a, logp = agent.sample(obs)
+            a, logp = agent.sample(obs, sde.theta)
             nxt, rew, term, trunc, info = env.step(a)
             live = ~info["autoreset"]
             run.steps += int(live.sum())
@@ -238,6 +307,7 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
                 run.episode(ep_ret[i], info, i, action_dim=d, opt_time_s=opt_time, extension_time_s=ext_time,
                             policy_std_mean=policy_std, **trace.row())
                 ep_ret[i] = 0.0
+            sde.step(np.flatnonzero(live & (term | trunc)), d)
             obs = nxt
         tu = time.perf_counter()
         flat = lambda key: m[key].reshape((T * n,) + m[key].shape[2:])  # noqa: E731
@@ -257,7 +327,7 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
                             "rng": {"minibatch": training.rng_state(rng), "torch": torch.get_rng_state()},
                             "obs": torch.from_numpy(obs), "ep_ret": torch.from_numpy(ep_ret),
                             "env": env.snapshot(), "opt_time_s": opt_time, "extension_time_s": ext_time,
-                            "diag": trace.state_dict(), "policy_std": policy_std},
+                            "diag": trace.state_dict(), "policy_std": policy_std, "sde": sde.state_dict()},
                            complete=run.episodes >= tc.episodes)
     env.close()
     run.close()

@@ -1,0 +1,71 @@
+"""PPO's gSDE exploration (``PPOConfig.exploration = "sde"``): for a fresh noise matrix an
+action has the policy's Gaussian law, so the likelihood ratio stays right; the noise is held
+while the state is (white noise is not); white-noise runs draw nothing from the noise stream;
+bad settings are ConfigErrors naming the key."""
+
+import numpy as np
+import pytest
+import torch
+
+from pead.agents.ppo import PPOAgent, PPOConfig, SdeNoise
+from pead.errors import ConfigError
+
+
+def _agent(act_dim: int = 6) -> tuple[PPOAgent, np.ndarray]:
+    agent = PPOAgent(12, act_dim, PPOConfig(hidden=16), seed=0)
+    obs = np.random.default_rng(1).normal(size=(1, 12)).astype(np.float32) * [1, 1, 1, 0.01, 0.01, 0.01, 5, 5, 5, 0.2, 0.2, 0.2]
+    return agent, obs.astype(np.float32)
+
+
+def test_for_a_fresh_matrix_an_sde_action_has_the_policy_law():
+    agent, obs = _agent()
+    n = 20_000
+    many = np.repeat(obs, n, axis=0)
+    theta = np.random.default_rng(2).standard_normal((n, 16, 6))
+    a, logp = agent.sample(many, theta)
+    with torch.no_grad():
+        dist = agent.old_actor(torch.as_tensor(obs))
+    z = (a - dist.mean.numpy()) / dist.stddev.numpy()
+    np.testing.assert_allclose(z.mean(0), 0, atol=0.03)
+    np.testing.assert_allclose(z.std(0), 1, atol=0.03)
+    np.testing.assert_allclose(np.corrcoef(z.T) - np.eye(6), 0, atol=0.04)  # independent gains
+    np.testing.assert_allclose(logp, dist.log_prob(torch.as_tensor(a)).sum(-1).numpy(), rtol=1e-5, atol=1e-5)
+
+
+def test_sde_noise_is_held_while_the_state_is_and_white_noise_is_not():
+    agent, obs = _agent()
+    theta = np.random.default_rng(3).standard_normal((1, 16, 6))
+    first, again = agent.sample(obs, theta)[0], agent.sample(obs, theta)[0]
+    np.testing.assert_array_equal(first, again)
+    assert not np.array_equal(agent.sample(obs)[0], agent.sample(obs)[0])
+    other = agent.sample(obs, np.random.default_rng(4).standard_normal((1, 16, 6)))[0]
+    assert not np.array_equal(first, other)
+
+
+def test_sde_redraws_at_episode_ends_every_n_steps_and_at_an_extension():
+    noise = SdeNoise(PPOConfig(hidden=16, exploration="sde", sde_sample_steps=3), 4, 3, np.random.default_rng(0), None)
+    start = noise.theta.copy()
+    noise.step(np.array([2]), 3)
+    changed = [not np.array_equal(start[i], noise.theta[i]) for i in range(4)]
+    assert changed == [False, False, True, False]
+    noise.step(np.array([], int), 3)
+    before = noise.theta.copy()
+    noise.step(np.array([], int), 3)  # the third step: every env
+    assert all(not np.array_equal(before[i], noise.theta[i]) for i in range(4))
+    noise.redraw(range(4), 6)
+    assert noise.theta.shape == (4, 16, 6)
+
+
+def test_white_noise_draws_nothing_from_the_noise_stream():
+    rng = np.random.default_rng(0)
+    state = dict(rng.bit_generator.state)
+    noise = SdeNoise(PPOConfig(), 4, 3, rng, None)
+    noise.step(np.array([0, 1]), 3)
+    noise.redraw(range(4), 6)
+    assert noise.theta is None and noise.state_dict() is None and rng.bit_generator.state == state
+
+
+@pytest.mark.parametrize("key, value", [("exploration", "pink"), ("sde_sample_steps", -1)])
+def test_a_bad_sde_setting_is_a_config_error_naming_it(key, value):
+    with pytest.raises(ConfigError, match=rf"ppo\.{key}"):
+        PPOConfig(**{key: value})
