@@ -1,14 +1,13 @@
 """PPO's exploration beyond white noise. gSDE (``PPOConfig.exploration = "sde"``): for a fresh
 noise matrix an action has the policy's Gaussian law, so the likelihood ratio stays right; the
 noise is held while the state is (white noise is not); white-noise runs draw nothing from the
-noise stream. ``std_scale_final`` shrinks σ linearly over the run and leaves the mean. Bad
-settings are ConfigErrors naming the key."""
+noise stream. Bad settings are ConfigErrors naming the key."""
 
 import numpy as np
 import pytest
 import torch
 
-from pead.agents.ppo import PPOAgent, PPOConfig, SdeNoise, std_scale
+from pead.agents.ppo import PPOAgent, PPOConfig, SdeNoise
 from pead.errors import ConfigError
 
 
@@ -71,21 +70,3 @@ def test_a_bad_sde_setting_is_a_config_error_naming_it(key, value):
     with pytest.raises(ConfigError, match=rf"ppo\.{key}"):
         PPOConfig(**{key: value})
 
-
-def test_std_scale_final_shrinks_sigma_linearly_over_the_run_and_leaves_the_mean():
-    cfg = PPOConfig(std_scale_final=0.25)
-    assert [std_scale(cfg, e, 1200) for e in (0, 600, 1200, 1300)] == [1.0, 0.625, 0.25, 0.25]
-    assert std_scale(PPOConfig(), 700, 1200) == 1.0  # the paper: no schedule
-    agent, obs = _agent()
-    with torch.no_grad():
-        full = agent.actor(torch.as_tensor(obs))
-        agent.actor.std_scale = 0.25
-        scaled = agent.actor(torch.as_tensor(obs))
-    torch.testing.assert_close(scaled.stddev, 0.25 * full.stddev)
-    torch.testing.assert_close(scaled.mean, full.mean, rtol=0, atol=0)
-
-
-@pytest.mark.parametrize("value", [0.0, 1.5])
-def test_a_std_scale_final_outside_zero_to_one_is_a_config_error_naming_it(value):
-    with pytest.raises(ConfigError, match=r"ppo\.std_scale_final"):
-        PPOConfig(std_scale_final=value)
