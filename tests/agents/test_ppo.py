@@ -73,10 +73,12 @@ def test_every_ppo_mode_trains(tmp_path, mode, dims):
     assert (tmp_path / "reward.png").exists() and (tmp_path / "checkpoint.pt").exists()
 
 
-@pytest.mark.parametrize("exploration", ["white", "sde"])
-def test_ppo_resume_continues_bit_identically(tmp_path, monkeypatch, exploration):
-    # gSDE's matrices and their stream are in the checkpoint (redrawn at episode ends and every 5 steps).
-    cfg = ppo.PPOConfig(rollout_steps=16, epochs=2, exploration=exploration, sde_sample_steps=5)
+@pytest.mark.parametrize("extra", [{}, {"exploration": "sde", "sde_sample_steps": 5}, {"mean_bias_lr": 1e-3}],
+                         ids=["paper", "sde", "mean_bias_lr"])
+def test_ppo_resume_continues_bit_identically(tmp_path, monkeypatch, extra):
+    # gSDE's matrices and their stream are in the checkpoint (redrawn at episode ends and every
+    # 5 steps), and so is an actor optimizer with the mean's bias in a group of its own.
+    cfg = ppo.PPOConfig(rollout_steps=16, epochs=2, **extra)
     kw = dict(mode="pead", extend_at="4", num_envs=2, threads=1, checkpoint_every=3)
     ref = ppo.train(tiny(tmp_path / "ref", episodes=12, **kw), cfg)
     real = Run.checkpoint

@@ -52,6 +52,11 @@ class PPOConfig:
     """GAE λ (paper silent)."""
     init_log_std: float = -1.0
     """Initial log-std bias of the policy (σ ≈ 0.37 in action units)."""
+    mean_bias_lr: float = 0.0
+    """Learning rate of the mean head's bias alone, the policy's state-independent gains (0:
+    ``actor_lr``, as the paper). Adam moves a weight by at most about its lr per step, so at
+    1e-4 and 40 steps per memory the mean's bias can travel ≈ 0.9 in a 1200-episode run if every
+    step agrees, and the best constant action lies up to 0.8 from fixed K̂ (beyond the paper)."""
     exploration: str = "white"
     """How the memory's actions are drawn from N(mu(s), σ(s)²): "white", a fresh draw each
     step (the paper); "sde", generalized state-dependent exploration (gSDE, Raffin et al.
@@ -66,6 +71,8 @@ class PPOConfig:
     def __post_init__(self) -> None:
         if self.exploration not in ("white", "sde"):
             raise ConfigError(f"invalid config: ppo.exploration = {self.exploration!r} (use white or sde)")
+        if self.mean_bias_lr < 0:
+            raise ConfigError(f"invalid config: ppo.mean_bias_lr = {self.mean_bias_lr} (must be at least 0)")
         if self.sde_sample_steps < 0:
             raise ConfigError(f"invalid config: ppo.sde_sample_steps = {self.sde_sample_steps} (must be at least 0)")
 
@@ -119,7 +126,11 @@ class PPOAgent:
         self._make_optimizers()
 
     def _make_optimizers(self) -> None:
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.actor_lr, fused=True)
+        params: Any = self.actor.parameters()
+        if self.cfg.mean_bias_lr:
+            rest = [p for p in self.actor.parameters() if p is not self.actor.mu.bias]
+            params = [{"params": rest}, {"params": [self.actor.mu.bias], "lr": self.cfg.mean_bias_lr}]
+        self.actor_opt = torch.optim.Adam(params, lr=self.cfg.actor_lr, fused=True)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=self.cfg.critic_lr, fused=True)
 
     @property

@@ -1,7 +1,8 @@
-"""PPO's exploration beyond white noise. gSDE (``PPOConfig.exploration = "sde"``): for a fresh
+"""PPO's options beyond the paper. gSDE (``PPOConfig.exploration = "sde"``): for a fresh
 noise matrix an action has the policy's Gaussian law, so the likelihood ratio stays right; the
 noise is held while the state is (white noise is not); white-noise runs draw nothing from the
-noise stream. Bad settings are ConfigErrors naming the key."""
+noise stream. ``mean_bias_lr`` gives the mean head's bias its own learning rate. Bad settings
+are ConfigErrors naming the key."""
 
 import numpy as np
 import pytest
@@ -70,3 +71,23 @@ def test_a_bad_sde_setting_is_a_config_error_naming_it(key, value):
     with pytest.raises(ConfigError, match=rf"ppo\.{key}"):
         PPOConfig(**{key: value})
 
+
+
+def test_mean_bias_lr_moves_only_the_mean_heads_bias_at_its_own_rate():
+    obs = torch.as_tensor(np.random.default_rng(5).normal(size=(32, 12)), dtype=torch.float32)
+    moved = {}
+    for lr in (0.0, 1e-2):
+        agent = PPOAgent(12, 6, PPOConfig(hidden=16, mean_bias_lr=lr), seed=0)
+        before = {n: p.detach().clone() for n, p in agent.actor.named_parameters()}
+        dist = agent.actor(obs)
+        (dist.mean.sum() + dist.stddev.sum()).backward()
+        agent.actor_opt.step()  # Adam's first step: about lr per weight
+        moved[lr] = {n: (p.detach() - before[n]).abs().max().item() for n, p in agent.actor.named_parameters()}
+    assert moved[1e-2]["mu.bias"] == pytest.approx(1e-2, rel=1e-3)
+    assert moved[0.0]["mu.bias"] == pytest.approx(1e-4, rel=1e-3)
+    assert {n: v for n, v in moved[1e-2].items() if n != "mu.bias"} == {n: v for n, v in moved[0.0].items() if n != "mu.bias"}
+
+
+def test_a_negative_mean_bias_lr_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match=r"ppo\.mean_bias_lr"):
+        PPOConfig(mean_bias_lr=-1e-3)
