@@ -67,17 +67,10 @@ class PPOConfig:
     change held over an episode moves the return where white noise averages out."""
     sde_sample_steps: int = 0
     """With "sde": Θ is also redrawn every this many steps (0: only at episode starts)."""
-    std_scale_final: float = 1.0
-    """The policy's σ is multiplied by a factor that falls linearly over the run's episodes from
-    1 to this (1: none, the paper). PPO's learned σ barely shrinks in 1200 episodes, and on a
-    plant whose best gains sit near a stability edge the noisy policy's best mean is not the
-    deterministic policy's (beyond the paper)."""
 
     def __post_init__(self) -> None:
         if self.exploration not in ("white", "sde"):
             raise ConfigError(f"invalid config: ppo.exploration = {self.exploration!r} (use white or sde)")
-        if not 0 < self.std_scale_final <= 1:
-            raise ConfigError(f"invalid config: ppo.std_scale_final = {self.std_scale_final} (must be in (0, 1])")
         if self.mean_bias_lr < 0:
             raise ConfigError(f"invalid config: ppo.mean_bias_lr = {self.mean_bias_lr} (must be at least 0)")
         if self.sde_sample_steps < 0:
@@ -97,7 +90,6 @@ class GaussianActor(nn.Module):
         with torch.no_grad():
             self.log_std.weight.mul_(0.01)
             self.log_std.bias.fill_(init_log_std)
-        self.std_scale = 1.0  # PPOConfig.std_scale_final's schedule; not a weight
 
     def forward(self, obs: torch.Tensor) -> torch.distributions.Normal:
         return self.with_features(obs)[0]
@@ -105,7 +97,7 @@ class GaussianActor(nn.Module):
     def with_features(self, obs: torch.Tensor) -> tuple[torch.distributions.Normal, torch.Tensor]:
         """The policy and its last hidden layer (gSDE's features)."""
         h = torch.tanh(self.fc2(torch.tanh(self.fc1(self.obs_scale(obs)))))
-        return torch.distributions.Normal(self.mu(h), self.log_std(h).clamp(-5, 1).exp() * self.std_scale), h
+        return torch.distributions.Normal(self.mu(h), self.log_std(h).clamp(-5, 1).exp()), h
 
 
 class ValueNet(nn.Module):
@@ -211,11 +203,6 @@ class PPOAgent:
         self._make_optimizers()
 
 
-def std_scale(cfg: PPOConfig, episodes_done: int, episodes: int) -> float:
-    """``std_scale_final``'s factor on σ after ``episodes_done`` of ``episodes``: 1 → final, linearly."""
-    return 1.0 + (cfg.std_scale_final - 1.0) * min(1.0, episodes_done / episodes)
-
-
 class SdeNoise:
     """gSDE's noise matrices Θ, one per env (``PPOConfig.exploration`` "sde"; ``theta`` is None
     for white noise). They come from the run's noise stream, which PPO uses for nothing else,
@@ -309,8 +296,6 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
             stage_start, ext_time = run.episodes, ext_time + dt
             sde.redraw(range(n), agent.act_dim)
         d = agent.act_dim
-        # Before the memory is sampled: its actions and the update's ratios see one σ scale.
-        agent.actor.std_scale = agent.old_actor.std_scale = std_scale(cfg, run.episodes, tc.episodes)
         m = {key: np.zeros((T, n) + shape, np.float32) for key, shape in
              (("obs", (12,)), ("next", (12,)), ("act", (d,)), ("logp", ()), ("rew", ()), ("term", ()),
               ("end", ()), ("valid", ()))}
