@@ -148,6 +148,8 @@ SPACES: dict[str, dict[str, Param]] = {
         "gamma": Choice((0.95, 0.98, 0.99)),
         "gae_lambda": Uniform(0.9, 0.99),
         "init_log_std": Uniform(-2.0, -0.5),
+        "mean_bias_lr": Choice((0.0, 1e-3, 3e-3, 1e-2)),
+        "exploration": Choice(("white", "sde")),
     },
 }
 
