@@ -1,14 +1,14 @@
 """PPO's options beyond the paper. gSDE (``PPOConfig.exploration = "sde"``): for a fresh
 noise matrix an action has the policy's Gaussian law, so the likelihood ratio stays right; the
-noise is held while the state is (white noise is not); white-noise runs draw nothing from the
-noise stream. ``mean_bias_lr`` gives the mean head's bias its own learning rate. Bad settings
+noise is held while the state is (white noise is not; the matrices' redraws and stream:
+tests/learn/test_noise.py). ``mean_bias_lr`` gives the mean head's bias its own learning rate. Bad settings
 are ConfigErrors naming the key."""
 
 import numpy as np
 import pytest
 import torch
 
-from pead.agents.ppo import PPOAgent, PPOConfig, SdeNoise
+from pead.agents.ppo import PPOAgent, PPOConfig
 from pead.errors import ConfigError
 
 
@@ -41,29 +41,6 @@ def test_sde_noise_is_held_while_the_state_is_and_white_noise_is_not():
     assert not np.array_equal(agent.sample(obs)[0], agent.sample(obs)[0])
     other = agent.sample(obs, np.random.default_rng(4).standard_normal((1, 16, 6)))[0]
     assert not np.array_equal(first, other)
-
-
-def test_sde_redraws_at_episode_ends_every_n_steps_and_at_an_extension():
-    noise = SdeNoise(PPOConfig(hidden=16, exploration="sde", sde_sample_steps=3), 4, 3, np.random.default_rng(0), None)
-    start = noise.theta.copy()
-    noise.step(np.array([2]), 3)
-    changed = [not np.array_equal(start[i], noise.theta[i]) for i in range(4)]
-    assert changed == [False, False, True, False]
-    noise.step(np.array([], int), 3)
-    before = noise.theta.copy()
-    noise.step(np.array([], int), 3)  # the third step: every env
-    assert all(not np.array_equal(before[i], noise.theta[i]) for i in range(4))
-    noise.redraw(range(4), 6)
-    assert noise.theta.shape == (4, 16, 6)
-
-
-def test_white_noise_draws_nothing_from_the_noise_stream():
-    rng = np.random.default_rng(0)
-    state = dict(rng.bit_generator.state)
-    noise = SdeNoise(PPOConfig(), 4, 3, rng, None)
-    noise.step(np.array([0, 1]), 3)
-    noise.redraw(range(4), 6)
-    assert noise.theta is None and noise.state_dict() is None and rng.bit_generator.state == state
 
 
 @pytest.mark.parametrize("key, value", [("exploration", "pink"), ("sde_sample_steps", -1)])

@@ -1,11 +1,13 @@
 """``pead.learn.noise.Correlated``: white noise draw for draw at ρ 0; at ρ > 0 an AR(1) process
 per env and dimension whose marginal stays N(μ, σ²) and whose step-to-step correlation is ρ;
-its state maps exactly through PEAD's extension and survives a checkpoint."""
+its state maps exactly through PEAD's extension and survives a checkpoint. ``SdeNoise``
+(PPO's gSDE matrices): redrawn at episode ends, every n steps and at an extension; off, it
+draws nothing from the stream."""
 
 import numpy as np
 import pytest
 
-from pead.learn.noise import Correlated
+from pead.learn.noise import Correlated, SdeNoise
 from pead.learn.stages import StagePlan
 
 
@@ -47,3 +49,26 @@ def test_a_checkpointed_state_draws_the_same_next_noise():
     b.load_state_dict(a.state_dict())
     b.rng.bit_generator.state = a.rng.bit_generator.state
     np.testing.assert_array_equal(b.draw(0.0, 0.2, (3, 6)), a.draw(0.0, 0.2, (3, 6)))
+
+
+def test_sde_redraws_at_episode_ends_every_n_steps_and_at_an_extension():
+    noise = SdeNoise(True, 3, 16, 4, 3, np.random.default_rng(0), None)
+    start = noise.theta.copy()
+    noise.step(np.array([2]), 3)
+    changed = [not np.array_equal(start[i], noise.theta[i]) for i in range(4)]
+    assert changed == [False, False, True, False]
+    noise.step(np.array([], int), 3)
+    before = noise.theta.copy()
+    noise.step(np.array([], int), 3)  # the third step: every env
+    assert all(not np.array_equal(before[i], noise.theta[i]) for i in range(4))
+    noise.redraw(range(4), 6)
+    assert noise.theta.shape == (4, 16, 6)
+
+
+def test_white_noise_draws_nothing_from_the_noise_stream():
+    rng = np.random.default_rng(0)
+    state = dict(rng.bit_generator.state)
+    noise = SdeNoise(False, 0, 64, 4, 3, rng, None)
+    noise.step(np.array([0, 1]), 3)
+    noise.redraw(range(4), 6)
+    assert noise.theta is None and noise.state_dict() is None and rng.bit_generator.state == state

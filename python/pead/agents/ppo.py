@@ -24,6 +24,7 @@ from pead.learn import extend as pead_extend
 from pead.learn import run as training
 from pead.learn.diagnostics import EpisodeTrace
 from pead.learn.logs import plot_rewards
+from pead.learn.noise import SdeNoise
 from pead.learn.rundir import RunSettings
 from pead.learn.settings import RunSeeds, TrainConfig, run_seeds
 
@@ -203,45 +204,6 @@ class PPOAgent:
         self._make_optimizers()
 
 
-class SdeNoise:
-    """gSDE's noise matrices Θ, one per env (``PPOConfig.exploration`` "sde"; ``theta`` is None
-    for white noise). They come from the run's noise stream, which PPO uses for nothing else,
-    so white-noise runs draw exactly what they drew before."""
-
-    def __init__(self, cfg: PPOConfig, n: int, act_dim: int, rng: np.random.Generator, state: dict | None) -> None:
-        self.on, self.every, self.hidden, self.rng = cfg.exploration == "sde", cfg.sde_sample_steps, cfg.hidden, rng
-        self.theta: np.ndarray | None = None
-        self.steps = 0
-        if state:
-            training.set_rng_state(rng, state["rng"])
-            self.theta, self.steps = state["theta"].numpy(), int(state["steps"])
-        elif self.on:
-            self.theta = np.zeros((n, self.hidden, act_dim))
-            self.redraw(range(n), act_dim)
-
-    def redraw(self, envs, act_dim: int) -> None:
-        """New Θ for ``envs`` (all of them after an extension, whose Θ has the new width)."""
-        if not self.on:
-            return
-        assert self.theta is not None
-        if self.theta.shape[2] != act_dim:
-            self.theta = np.zeros(self.theta.shape[:2] + (act_dim,))
-        for i in envs:
-            self.theta[i] = self.rng.standard_normal((self.hidden, act_dim))
-
-    def step(self, ended: np.ndarray, act_dim: int) -> None:
-        """After a step: envs whose episode ended draw anew, and all every ``sde_sample_steps``."""
-        self.steps += 1
-        if self.on:
-            assert self.theta is not None
-            self.redraw(range(len(self.theta)) if self.every and self.steps % self.every == 0 else ended, act_dim)
-
-    def state_dict(self) -> dict | None:
-        if not self.on:
-            return None
-        return {"theta": torch.from_numpy(self.theta), "steps": self.steps, "rng": training.rng_state(self.rng)}
-
-
 def gae(rew: np.ndarray, val: np.ndarray, next_val: np.ndarray, term: np.ndarray, end: np.ndarray,
         valid: np.ndarray, gamma: float, lam: float) -> np.ndarray:
     """GAE over a (T, n) memory. Terminations cut the bootstrap; truncations (and the memory's
@@ -288,7 +250,8 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
         obs = env.reset(seed=seeds.envs)[0]
         ep_ret, opt_time, ext_time, stage_start = np.zeros(tc.num_envs), 0.0, 0.0, 0
     n, T = tc.num_envs, cfg.rollout_steps
-    sde = SdeNoise(cfg, n, agent.act_dim, seeds.noise, st.get("sde") if st else None)
+    sde = SdeNoise(cfg.exploration == "sde", cfg.sde_sample_steps, cfg.hidden, n, agent.act_dim, seeds.noise,
+                   st.get("sde") if st else None)
     while run.episodes < tc.episodes:
         # Right after a sync, before the next memory is sampled: the paper's extension moment.
         if plan.due(k, run.rows, stage_start, rule):

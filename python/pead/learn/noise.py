@@ -1,5 +1,5 @@
-"""Exploration noise of the deterministic actors (DDPG's ``noise_rho``, TD3's): Gaussian, white
-or correlated in time.
+"""Exploration noise correlated in time: the deterministic actors' (DDPG's and TD3's
+``noise_rho``), Gaussian, white or AR(1); and PPO's gSDE matrices (``SdeNoise``).
 
 Why correlation: the compliance law integrates the gains it is given, so a gain perturbation
 that changes sign every control step averages out over the ~10 steps the loop takes to answer,
@@ -51,3 +51,45 @@ class Correlated:
     def load_state_dict(self, state: dict) -> None:
         """Restores ``state_dict()`` from an agent's checkpoint."""
         self.state = state["noise_state"].numpy().copy() if "noise_state" in state else None
+
+
+class SdeNoise:
+    """gSDE's noise matrices Θ (Raffin et al. 2021), one per env: PPO's ``exploration = "sde"``
+    draws its noise as σ(s) ⊙ Θᵀ h(s)/|h(s)| (``PPOAgent.sample``), so a gain change is held
+    while the state is, for the reason above. ``theta`` is None when off (white noise). The
+    matrices come from the run's noise stream, which PPO uses for nothing else, so white-noise
+    runs draw exactly what they drew before."""
+
+    def __init__(self, on: bool, every: int, hidden: int, n: int, act_dim: int, rng: np.random.Generator,
+                 state: dict | None) -> None:
+        self.on, self.every, self.hidden, self.rng = on, every, hidden, rng
+        self.theta: np.ndarray | None = None
+        self.steps = 0
+        if state:
+            rng.bit_generator.state = state["rng"]
+            self.theta, self.steps = state["theta"].numpy(), int(state["steps"])
+        elif self.on:
+            self.theta = np.zeros((n, self.hidden, act_dim))
+            self.redraw(range(n), act_dim)
+
+    def redraw(self, envs, act_dim: int) -> None:
+        """New Θ for ``envs`` (all of them after an extension, whose Θ has the new width)."""
+        if not self.on:
+            return
+        assert self.theta is not None
+        if self.theta.shape[2] != act_dim:
+            self.theta = np.zeros(self.theta.shape[:2] + (act_dim,))
+        for i in envs:
+            self.theta[i] = self.rng.standard_normal((self.hidden, act_dim))
+
+    def step(self, ended: np.ndarray, act_dim: int) -> None:
+        """After a step: envs whose episode ended draw anew, and all every ``sde_sample_steps``."""
+        self.steps += 1
+        if self.on:
+            assert self.theta is not None
+            self.redraw(range(len(self.theta)) if self.every and self.steps % self.every == 0 else ended, act_dim)
+
+    def state_dict(self) -> dict | None:
+        if not self.on:
+            return None
+        return {"theta": torch.from_numpy(self.theta), "steps": self.steps, "rng": dict(self.rng.bit_generator.state)}
