@@ -82,7 +82,9 @@ def test_a_search_killed_by_sigkill_resumes_without_losing_or_rerunning_a_finish
     try:
         while time.time() < deadline and proc.poll() is None:
             time.sleep(0.05)
-            if not (out / "tune.db").exists():
+            # tune.json is written once the study exists; reading tune.db earlier would race the
+            # search for its schema (it did: "table study_directions already exists").
+            if not (out / "tune.json").exists():
                 continue
             try:
                 trials = _study(out).trials
@@ -122,6 +124,28 @@ def test_a_search_killed_by_sigkill_resumes_without_losing_or_rerunning_a_finish
         assert len(retry) == 1 and {k: retry[0].params[k] for k in dead} == dead
         assert retry[0].user_attrs["run_dir"] == str(out / "trials" / str(n))
         assert f"trial {n}: its search was killed; marked failed" in res.stdout
+
+
+def test_a_study_whose_schema_another_process_created_first_is_opened_again(tmp_path, monkeypatch):
+    calls = []
+
+    class Raced(optuna.storages.RDBStorage):
+        def __init__(self, *args, **kwargs):
+            calls.append(1)
+            if len(calls) == 1:  # what SQLAlchemy raises when the other process's CREATE TABLE won
+                raise RuntimeError("(sqlite3.OperationalError) table study_directions already exists")
+            super().__init__(*args, **kwargs)
+
+    class Broken(optuna.storages.RDBStorage):
+        def __init__(self, *args, **kwargs):
+            raise RuntimeError("disk I/O error")
+
+    monkeypatch.setattr(optuna.storages, "RDBStorage", Raced)
+    study = tune_module._create_study(optuna, f"sqlite:///{tmp_path / 'tune.db'}", "raced")
+    assert len(calls) == 2 and study.study_name == "raced"
+    monkeypatch.setattr(optuna.storages, "RDBStorage", Broken)  # any other failure is not retried
+    with pytest.raises(RuntimeError, match="disk I/O"):
+        tune_module._create_study(optuna, f"sqlite:///{tmp_path / 'other.db'}", "other")
 
 
 def test_tuning_seeds_are_disjoint_from_training_env_seeds_and_held_out_test_seeds():

@@ -493,6 +493,24 @@ def _optuna() -> Any:
     return optuna
 
 
+def _create_study(optuna: Any, url: str, name: str, attempts: int = 5) -> Any:
+    """The study in ``url``, created if absent. Two processes that open a new database at once
+    (several ``pead tune`` sharing one study, or a reader) both create its tables, and the
+    slower one fails with "table … already exists": it opens the now complete schema again."""
+    for attempt in range(attempts):
+        try:
+            storage: Any = url
+            if url.startswith("sqlite:"):
+                # Several processes write one file: wait for the lock instead of failing at once.
+                storage = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
+            return optuna.create_study(storage=storage, study_name=name, direction="maximize", load_if_exists=True)
+        except Exception as e:
+            if "already exists" not in str(e) or attempt == attempts - 1:
+                raise
+            time.sleep(0.2 * (attempt + 1))
+    raise AssertionError("unreachable")
+
+
 def open_study(spec: TuneSpec) -> Any:
     """Creates the study, or loads it if it exists with the same objective (else a ``ConfigError``)."""
     optuna = _optuna()
@@ -504,13 +522,8 @@ def open_study(spec: TuneSpec) -> Any:
                               f"{spec.name!r} (use another --out)")
     Path(spec.out).mkdir(parents=True, exist_ok=True)
     url = spec.storage_url
-    storage: Any = url
-    if url.startswith("sqlite:"):
-        # Several processes write one file: wait for the lock instead of failing at once.
-        storage = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
     try:
-        study = optuna.create_study(storage=storage, study_name=spec.name, direction="maximize",
-                                    load_if_exists=True)
+        study = _create_study(optuna, url, spec.name)
     except Exception as e:  # a bad URL or an unreachable database: SQLAlchemy's and Optuna's own types
         raise ConfigError(f"--storage {url}: {type(e).__name__}: {' '.join(str(e).split())[:200]}") from None
     objective = spec.objective()
