@@ -54,21 +54,21 @@ def test_a_checkpointed_state_draws_the_same_next_noise():
 def test_sde_redraws_at_episode_ends_every_n_steps_and_at_an_extension():
     noise = SdeNoise(True, 3, 16, 4, 3, np.random.default_rng(0), None)
     start = noise.theta.copy()
-    noise.step(np.array([2]), 3)
+    noise.step(np.array([2]))
     changed = [not np.array_equal(start[i], noise.theta[i]) for i in range(4)]
     assert changed == [False, False, True, False]
-    noise.step(np.array([], int), 3)
+    noise.step(np.array([], int))
     before = noise.theta.copy()
-    noise.step(np.array([], int), 3)  # the third step: every env
+    noise.step(np.array([], int))  # the third step: every env
     assert all(not np.array_equal(before[i], noise.theta[i]) for i in range(4))
     noise.redraw(range(4), 6)
-    assert noise.theta.shape == (4, 16, 6)
+    assert noise.theta.shape == (4, 16, 6) and noise.theta.dtype == np.float32
 
 
 def test_white_noise_draws_nothing_from_the_noise_stream():
     rng = np.random.default_rng(0)
     state = dict(rng.bit_generator.state)
     noise = SdeNoise(False, 0, 64, 4, 3, rng, None)
-    noise.step(np.array([0, 1]), 3)
+    noise.step(np.array([0, 1]))
     noise.redraw(range(4), 6)
     assert noise.theta is None and noise.state_dict() is None and rng.bit_generator.state == state

@@ -281,7 +281,7 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
                 run.episode(ep_ret[i], info, i, action_dim=d, opt_time_s=opt_time, extension_time_s=ext_time,
                             policy_std_mean=policy_std, **trace.row())
                 ep_ret[i] = 0.0
-            sde.step(np.flatnonzero(live & (term | trunc)), d)
+            sde.step(np.flatnonzero(live & (term | trunc)))
             obs = nxt
         tu = time.perf_counter()
         flat = lambda key: m[key].reshape((T * n,) + m[key].shape[2:])  # noqa: E731

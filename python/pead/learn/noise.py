@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from pead.learn.run import rng_state, set_rng_state
+
 
 class Correlated:
     """The unit AR(1) state behind the noise; ``draw`` scales it by each dimension's σ."""
@@ -66,30 +68,31 @@ class SdeNoise:
         self.theta: np.ndarray | None = None
         self.steps = 0
         if state:
-            rng.bit_generator.state = state["rng"]
+            set_rng_state(rng, state["rng"])
             self.theta, self.steps = state["theta"].numpy(), int(state["steps"])
         elif self.on:
-            self.theta = np.zeros((n, self.hidden, act_dim))
-            self.redraw(range(n), act_dim)
+            self.redraw(range(n), act_dim, n)
 
-    def redraw(self, envs, act_dim: int) -> None:
-        """New Θ for ``envs`` (all of them after an extension, whose Θ has the new width)."""
+    def redraw(self, envs, act_dim: int | None = None, n: int | None = None) -> None:
+        """New Θ for ``envs``; with ``act_dim`` (an extension, or the start) every env's Θ gets
+        that width. Float32, as the policy computes, so a step reads it without a copy."""
         if not self.on:
             return
+        if act_dim is not None:
+            envs_n = len(self.theta) if self.theta is not None else int(n or 0)
+            self.theta = np.zeros((envs_n, self.hidden, act_dim), np.float32)
         assert self.theta is not None
-        if self.theta.shape[2] != act_dim:
-            self.theta = np.zeros(self.theta.shape[:2] + (act_dim,))
         for i in envs:
-            self.theta[i] = self.rng.standard_normal((self.hidden, act_dim))
+            self.theta[i] = self.rng.standard_normal(self.theta.shape[1:])
 
-    def step(self, ended: np.ndarray, act_dim: int) -> None:
+    def step(self, ended: np.ndarray) -> None:
         """After a step: envs whose episode ended draw anew, and all every ``sde_sample_steps``."""
         self.steps += 1
         if self.on:
             assert self.theta is not None
-            self.redraw(range(len(self.theta)) if self.every and self.steps % self.every == 0 else ended, act_dim)
+            self.redraw(range(len(self.theta)) if self.every and self.steps % self.every == 0 else ended)
 
     def state_dict(self) -> dict | None:
         if not self.on:
             return None
-        return {"theta": torch.from_numpy(self.theta), "steps": self.steps, "rng": dict(self.rng.bit_generator.state)}
+        return {"theta": torch.from_numpy(self.theta), "steps": self.steps, "rng": rng_state(self.rng)}
