@@ -44,7 +44,7 @@ def _one_line_error(argv, capsys, culprit):
 
 def test_without_a_search_the_default_profile_is_paper_and_says_so(tmp_path, capsys):
     assert main(["train", *TINY, "--out", str(tmp_path / "run")]) == 0
-    assert "profile: paper (ddpg: the paper's values; ddpg has no tuned profile yet)" in capsys.readouterr().out
+    assert "profile: paper (ddpg: its defaults, the paper's values where it gives them; ddpg has no tuned profile yet)" in capsys.readouterr().out
     config = _config(tmp_path / "run")
     assert config["profile"] == "paper" and config["ddpg"] == DDPGConfig().__dict__
 

@@ -72,7 +72,9 @@ def _profile(algo: Any, requested: str | None) -> str:
         search = algo.profiles()["tuned"].search
         why = f"study {search.get('study', '?')}, {search.get('complete', '?')} trials, best {search.get('best_value', '?')}"
     else:
-        why = "the paper's values" + ("" if requested else f"; {algo.name} has no tuned profile yet")
+        # TD3, SAC and ARS are not in the paper: their defaults are the paper's values only where it has them.
+        why = "its defaults, the paper's values where it gives them" + (
+            "" if requested else f"; {algo.name} has no tuned profile yet")
     print(f"profile: {name} ({algo.name}: {why})")
     return name
 

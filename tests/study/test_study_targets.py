@@ -21,6 +21,9 @@ CORE = ("paper", "paper-edge", "hard")
 FAMILY = tuple(p for p in _native.preset_names() if p.startswith("cell-"))
 #: The groups a headline claim names: the paper's learners on the three named plants.
 HEADLINE = {"ddpg", "ppo"}
+#: Episodes and PEAD's extension point per learner: the paper's (DDPG 300 @150, PPO 1200 @800);
+#: TD3 and SAC take DDPG's, ARS (an episode-based learner, like PPO) PPO's.
+BUDGET = {"ppo": (1200, "800"), "ars": (1200, "800")}
 
 
 @pytest.fixture
@@ -38,7 +41,7 @@ def _cells(targets):
                 continue
             ext = tc.extend_at if tc.mode == "pead" else ""
             cells.setdefault((r.algo, tc.mode, ext, tc.preset, tc.profile), set()).add(tc.seed)
-            assert tc.episodes == (1200 if r.algo == "ppo" else 300), r.name
+            assert tc.episodes == BUDGET.get(r.algo, (300, ""))[0], r.name
     return cells
 
 
@@ -47,7 +50,7 @@ def test_the_targets_cover_issue_25s_study(shipped):
     cells = _cells(targets)
     for algo in ALGOS:
         default = ALGOS[algo].default_profile()
-        ext = "800" if algo == "ppo" else "150"  # the paper's extension points
+        ext = BUDGET.get(algo, (0, "150"))[1]
         for mode in ("3d", "6d", "pead"):
             key = (algo, mode, ext if mode == "pead" else "")
             for preset in CORE:
@@ -55,7 +58,7 @@ def test_the_targets_cover_issue_25s_study(shipped):
                 assert len(cells.get((*key, preset, default), ())) >= want, (key, preset)
             # The faithful-reproduction rows: the paper's values on the cited cell.
             assert len(cells.get((*key, "paper", "paper"), ())) >= (10 if algo in HEADLINE else 5), key
-            for preset in FAMILY:  # the cut: TD3 and SAC do not run on the family
+            for preset in FAMILY:  # the cut: TD3, SAC and ARS do not run on the family
                 assert len(cells.get((*key, preset, default), ())) == (5 if algo in HEADLINE else 0), (key, preset)
     # extension.toml on `paper`: the same runs as the spec that ships with pead.
     assert {r.name for r in load_target("extension").runs} == {r.name for r in load_spec("extension")[1]}
@@ -68,7 +71,7 @@ def test_each_target_fits_an_hour_on_two_cores_and_no_run_is_in_two(shipped):
         assert t.minutes(workers=2) <= 60, f"{name}: {t.minutes(2):.0f} min on 2 cores"
         for r in t.runs:
             assert seen.setdefault(r.name, name) == name, f"{r.name} in {seen[r.name]} and {name}"
-    assert len(seen) == 588
+    assert len(seen) == 633
 
 
 def test_the_estimate_hands_runs_to_the_first_free_worker():
@@ -84,7 +87,7 @@ def test_reproduce_lists_the_targets_and_one_targets_runs(shipped, tmp_path, mon
     out = capsys.readouterr().out.splitlines()
     table = {line.split()[0]: line.split()[1:4] for line in out[1:-1]}
     assert table["paper-ddpg"] == ["60", "0", "30.0"] and table["paper-ppo"] == ["30", "0", "33.8"]
-    assert table["all"] == ["588", "0", "534.0"] and set(table) == {*TARGETS, "all"}
+    assert table["all"] == ["633", "0", "568.5"] and set(table) == {*TARGETS, "all"}
     assert main(["reproduce", "--target", "paper-ppo", "--dry-run", "--workers", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 31 and lines[0].startswith("ppo-3d-paper-s0")

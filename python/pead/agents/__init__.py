@@ -2,7 +2,7 @@
 (rl-baselines3-zoo's pattern): the CLI, evaluation and sweeps look a learner up here and never
 compare its name. A new learner is one file that defines ``ALGO`` and one line below."""
 
-from pead.agents import ddpg, ppo, sac, td3
+from pead.agents import ars, ddpg, ppo, sac, td3
 from pead.agents.registry import Algo
 from pead.errors import ConfigError
 
@@ -11,6 +11,7 @@ ALGOS: dict[str, Algo] = {a.name: a for a in (
     ppo.ALGO,
     td3.ALGO,
     sac.ALGO,
+    ars.ALGO,
 )}
 
 

@@ -63,8 +63,10 @@ TARGETS = {p.stem: p for p in sorted((EXPERIMENTS / "study-v03").glob("*.toml"))
 STUDY_DIR = "runs/study-v03"
 #: A run's minutes per training episode with one core to itself on the project's 2-core VM, from
 #: whole runs' costs there: DDPG ≈ 1 min per 300 episodes, TD3 and SAC 2–4 (3 here), PPO 2–2.5
-#: per 1200 (2.25 here). For estimates only; a learner missing here counts as the slowest.
-MINUTES_PER_EPISODE = {"ddpg": 1.0 / 300, "td3": 3.0 / 300, "sac": 3.0 / 300, "ppo": 2.25 / 1200}
+#: per 1200 (2.25 here), ARS 1–2 per 1200 (1.5 here). For estimates only; a learner missing here
+#: counts as the slowest.
+MINUTES_PER_EPISODE = {"ddpg": 1.0 / 300, "td3": 3.0 / 300, "sac": 3.0 / 300, "ppo": 2.25 / 1200,
+                       "ars": 1.5 / 1200}
 
 
 @dataclass(frozen=True)

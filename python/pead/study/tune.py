@@ -151,6 +151,14 @@ SPACES: dict[str, dict[str, Param]] = {
         "mean_bias_lr": Choice((0.0, 1e-3, 3e-3, 1e-2)),
         "exploration": Choice(("white", "sde")),
     },
+    "ars": {
+        "directions": Choice((4, 8, 16)),
+        "top": Choice((2, 4, 8)),
+        "noise": LogUniform(0.02, 0.3),
+        "step": LogUniform(0.02, 0.8),
+        "policy": Choice(("bias", "linear")),
+        "weight_noise": LogUniform(0.01, 1.0),
+    },
 }
 
 #: What a trial's value is (``_Live.value``); a study started with another is not resumed.
