@@ -15,12 +15,10 @@ import torch
 from pead import agents
 from pead.cli import main
 from pead.learn import twinq
-from pead.learn.run import Run
-from pead.learn.rundir import RunDir
 from pead.learn.stages import StagePlan
 from pead.learn.twinq import TwinQ
 
-from tiny_runs import KEYS, progress_rows, tiny
+from tiny_runs import tiny
 
 OBS = 12
 #: Stage chains whose extensions must be exact: the paper's 3d → 6d, and 1d → 3d → 6d.
@@ -114,26 +112,3 @@ def trains_through_the_cli(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, name
         assert main(["eval", str(out), "--episodes", "2"]) == 0
         held = json.loads((out / "eval.json").read_text())["held_out"]
         assert set(held) == {"trained", "fixed_k_hat", "untrained"}
-
-
-def resume_is_bit_identical(tmp_path: Any, monkeypatch: pytest.MonkeyPatch, train: Callable, cfg: Any) -> None:
-    """A PEAD run stopped right after a checkpoint past its extension, then resumed, logs the
-    same rows as an uninterrupted one, bit for bit (the PPO test's pattern)."""
-    kw = dict(mode="pead", episodes=10, extend_at="3", num_envs=2, threads=1, checkpoint_every=2)
-    ref = train(tiny(tmp_path / "ref", **kw), cfg)
-    real = Run.checkpoint
-
-    def killed_after_a_checkpoint(self: Run, state: dict, complete: bool = False) -> None:
-        real(self, state, complete)
-        if self.episodes >= 5:
-            raise KeyboardInterrupt
-
-    monkeypatch.setattr(Run, "checkpoint", killed_after_a_checkpoint)
-    with pytest.raises(KeyboardInterrupt):
-        train(tiny(tmp_path / "cut", **kw), cfg)
-    monkeypatch.undo()
-    state = RunDir(tmp_path / "cut").checkpoint()
-    assert state["stage"] == 1 and 5 <= len(state["rows"]) < 10, "stopped past the extension, before the end"
-    full = train(tiny(tmp_path / "cut", **kw), cfg, resume=True)
-    assert [tuple(r[k] for k in KEYS) for r in full] == [tuple(r[k] for k in KEYS) for r in ref]
-    assert progress_rows(tmp_path / "cut") == progress_rows(tmp_path / "ref")

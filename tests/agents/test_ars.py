@@ -8,11 +8,9 @@ import pytest
 from pead.agents import ars
 from pead.agents.ars import ARSAgent, ARSConfig
 from pead.errors import ConfigError
-from pead.learn.run import Run
-from pead.learn.rundir import RunDir
 from pead.learn.settings import TEST_SEED_BASE, TRAIN_SEED_BASE, TrainConfig
 from pead.learn.stages import StagePlan
-from tests.tiny_runs import KEYS, tiny
+from tiny_runs import resume_is_bit_identical, tiny
 
 
 def test_a_step_moves_theta_toward_the_better_side_of_each_pair():
@@ -98,20 +96,5 @@ def test_every_ars_mode_trains(tmp_path, mode, dims, policy):
 def test_ars_resume_continues_bit_identically(tmp_path, monkeypatch, policy):
     # The normaliser's sums and the search's stream are in the checkpoint, and the pair counter
     # picks up the episode seeds where the cut run left them.
-    cfg = ARSConfig(directions=2, policy=policy)
-    kw = dict(mode="pead", extend_at="4", num_envs=2, threads=1, checkpoint_every=4)
-    ref = ars.train(tiny(tmp_path / "ref", episodes=16, **kw), cfg)
-    real = Run.checkpoint
-
-    def killed_after_a_checkpoint(self, state, complete=False):
-        real(self, state, complete)
-        if self.episodes >= 8:
-            raise KeyboardInterrupt  # past the extension, with the budget not yet reached
-
-    monkeypatch.setattr(Run, "checkpoint", killed_after_a_checkpoint)
-    with pytest.raises(KeyboardInterrupt):
-        ars.train(tiny(tmp_path / "cut", episodes=16, **kw), cfg)
-    monkeypatch.undo()
-    assert 8 <= len(RunDir(tmp_path / "cut").checkpoint()["rows"]) < 16
-    full = ars.train(tiny(tmp_path / "cut", episodes=16, **kw), cfg, resume=True)
-    assert [tuple(r[k] for k in KEYS) for r in full] == [tuple(r[k] for k in KEYS) for r in ref]
+    resume_is_bit_identical(tmp_path, monkeypatch, ars.train, ARSConfig(directions=2, policy=policy),
+                            episodes=16, extend_at="4", checkpoint_every=4, cut=8)

@@ -8,11 +8,9 @@ import torch
 from pead import _native
 from pead.agents import ppo
 from pead.agents.ppo import PPOAgent, PPOConfig, gae, train
-from pead.learn.run import Run
-from pead.learn.rundir import RunDir
 from pead.learn.settings import TrainConfig
 
-from tiny_runs import KEYS, tiny
+from tiny_runs import resume_is_bit_identical
 
 
 def test_gae_cuts_at_terminations_bootstraps_truncations_and_skips_reset_rows():
@@ -78,20 +76,5 @@ def test_every_ppo_mode_trains(tmp_path, mode, dims):
 def test_ppo_resume_continues_bit_identically(tmp_path, monkeypatch, extra):
     # gSDE's matrices and their stream are in the checkpoint (redrawn at episode ends and every
     # 5 steps), and so is an actor optimizer with the mean's bias in a group of its own.
-    cfg = ppo.PPOConfig(rollout_steps=16, epochs=2, **extra)
-    kw = dict(mode="pead", extend_at="4", num_envs=2, threads=1, checkpoint_every=3)
-    ref = ppo.train(tiny(tmp_path / "ref", episodes=12, **kw), cfg)
-    real = Run.checkpoint
-
-    def killed_after_a_checkpoint(self, state, complete=False):
-        real(self, state, complete)
-        if self.episodes >= 6:
-            raise KeyboardInterrupt  # past the extension, with the budget not yet reached
-
-    monkeypatch.setattr(Run, "checkpoint", killed_after_a_checkpoint)
-    with pytest.raises(KeyboardInterrupt):
-        ppo.train(tiny(tmp_path / "cut", episodes=12, **kw), cfg)
-    monkeypatch.undo()
-    assert 6 <= len(RunDir(tmp_path / "cut").checkpoint()["rows"]) < 12
-    full = ppo.train(tiny(tmp_path / "cut", episodes=12, **kw), cfg, resume=True)
-    assert [tuple(r[k] for k in KEYS) for r in full] == [tuple(r[k] for k in KEYS) for r in ref]
+    resume_is_bit_identical(tmp_path, monkeypatch, ppo.train, ppo.PPOConfig(rollout_steps=16, epochs=2, **extra),
+                            episodes=12, extend_at="4", checkpoint_every=3, cut=6)

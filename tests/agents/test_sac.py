@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import torch
 from offpolicy_cases import CHAINS, FAST, Chain, assert_critics_extended, fill_buffer, float64, perturb, \
-    random_inputs, resume_is_bit_identical, trains_through_the_cli
+    random_inputs, trains_through_the_cli
+from tiny_runs import resume_is_bit_identical
 from torch.distributions import AffineTransform, Normal, TanhTransform, TransformedDistribution
 
 from pead import _native

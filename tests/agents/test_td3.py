@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import torch
 from offpolicy_cases import CHAINS, FAST, Chain, assert_critics_extended, fill_buffer, float64, perturb, \
-    random_inputs, resume_is_bit_identical, trains_through_the_cli
+    random_inputs, trains_through_the_cli
+from tiny_runs import resume_is_bit_identical
 
 from pead.agents import ALGOS, td3
 from pead.agents.td3 import TD3Agent, TD3Config
