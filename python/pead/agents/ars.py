@@ -25,7 +25,6 @@ import numpy as np
 from pead.agents.registry import OBS_DIM, Algo, StagePolicy
 from pead.errors import ConfigError
 from pead.learn import run as training
-from pead.learn.logs import plot_rewards
 from pead.learn.rundir import RunSettings
 from pead.learn.settings import TRAIN_SEED_BASE, TRAIN_SEED_STRIDE, TrainConfig
 
@@ -171,11 +170,8 @@ def train(tc: TrainConfig, cfg: ARSConfig | None = None, resume: bool = False) -
     n = tc.num_envs
     while run.episodes < tc.episodes:
         if plan.due(k, run.rows, stage_start, rule):
-            te = time.perf_counter()
-            agent.extend(*plan.step_mapping(k))
-            env.set_action_mapping(plan.mapping(k + 1))
-            k, stage_start = k + 1, run.episodes
-            ext_time += time.perf_counter() - te
+            k, dt = training.extend_stage(plan, k, agent, env)
+            stage_start, ext_time = run.episodes, ext_time + dt
         theta, delta = agent.theta, agent.directions()
         nu, N = cfg.noise, cfg.directions
         thetas = np.concatenate([theta + nu * delta, theta - nu * delta])
@@ -210,10 +206,7 @@ def train(tc: TrainConfig, cfg: ARSConfig | None = None, resume: bool = False) -
             run.checkpoint({"algo": ALGO.name, "stage": k, "stage_start": stage_start, "pairs": pairs,
                             "agent": agent.state_dict(), "opt_time_s": opt_time, "extension_time_s": ext_time},
                            complete=run.episodes >= tc.episodes)
-    env.close()
-    run.close()
-    plot_rewards(run.rows, run.out / "reward.png", f"ARS {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
-    return run.rows
+    return training.finish_run(run, env, plan, tc, "ARS")
 
 
 def policy_from_checkpoint(settings: RunSettings, state: dict[str, Any] | None, act_dim: int,

@@ -23,7 +23,6 @@ from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import run as training
 from pead.learn.diagnostics import EpisodeTrace
-from pead.learn.logs import plot_rewards
 from pead.learn.noise import SdeNoise
 from pead.learn.rundir import RunSettings
 from pead.learn.settings import RunSeeds, TrainConfig, run_seeds
@@ -303,10 +302,7 @@ def train(tc: TrainConfig, cfg: PPOConfig | None = None, resume: bool = False) -
                             "env": env.snapshot(), "opt_time_s": opt_time, "extension_time_s": ext_time,
                             "diag": trace.state_dict(), "policy_std": policy_std, "sde": sde.state_dict()},
                            complete=run.episodes >= tc.episodes)
-    env.close()
-    run.close()
-    plot_rewards(run.rows, run.out / "reward.png", f"PPO {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
-    return run.rows
+    return training.finish_run(run, env, plan, tc, "PPO")
 
 
 def policy_from_checkpoint(settings: RunSettings, state: dict[str, Any] | None, act_dim: int,

@@ -19,7 +19,6 @@ import torch
 from pead.learn import run as training
 from pead.learn.buffers import Batch, ReplayBuffer
 from pead.learn.diagnostics import EpisodeTrace
-from pead.learn.logs import plot_rewards
 from pead.learn.settings import RunSeeds, TrainConfig
 
 
@@ -155,7 +154,4 @@ def train(tc: TrainConfig, algo: str, cfg: OffPolicyConfig, resume: bool, make_a
         if run.checkpoint_due():
             run.checkpoint(snapshot())
     run.checkpoint(snapshot(), complete=True)
-    env.close()
-    run.close()
-    plot_rewards(run.rows, run.out / "reward.png", f"{title} {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
-    return run.rows
+    return training.finish_run(run, env, plan, tc, title)

@@ -14,7 +14,7 @@ import torch
 
 from pead.envs import AssemblyVecEnv
 from pead.errors import ConfigError
-from pead.learn.logs import ProgressLog
+from pead.learn.logs import ProgressLog, plot_rewards
 from pead.learn.rundir import EXECUTION_KEYS, RunDir, RunSettings, non_default
 from pead.learn.settings import RunSeeds, TrainConfig, run_seeds
 from pead.learn.stages import PlateauRule, StagePlan
@@ -154,14 +154,24 @@ def open_run(tc: TrainConfig, algo: str, algo_cfg: Any, resume: bool) -> RunStar
     return RunStart(plan, rule, device, run, env, seeds)
 
 
-def extend_stage(plan: StagePlan, k: int, agent: Any, env: AssemblyVecEnv, trace: Any) -> tuple[int, float]:
-    """PEAD's extension from stage k to k+1 of agent and env (and the diagnostics trace,
-    whose open episodes change dimension): returns k + 1 and the seconds it took."""
+def extend_stage(plan: StagePlan, k: int, agent: Any, env: AssemblyVecEnv, trace: Any = None) -> tuple[int, float]:
+    """PEAD's extension from stage k to k+1 of agent and env (and the diagnostics trace, if
+    any, whose open episodes change dimension): returns k + 1 and the seconds it took."""
     te = time.perf_counter()
     agent.extend(*plan.step_mapping(k))
     env.set_action_mapping(plan.mapping(k + 1))
-    trace.discard_open()
+    if trace is not None:
+        trace.discard_open()
     return k + 1, time.perf_counter() - te
+
+
+def finish_run(run: Run, env: AssemblyVecEnv, plan: StagePlan, tc: TrainConfig, title: str) -> list[dict[str, Any]]:
+    """What every trainer ends with: closes the env and the run directory, draws reward.png
+    (titled ``title``, e.g. "PPO", with the stages, preset and seed); returns the episode rows."""
+    env.close()
+    run.close()
+    plot_rewards(run.rows, run.out / "reward.png", f"{title} {'→'.join(plan.names)} ({tc.preset}, seed {tc.seed})")
+    return run.rows
 
 
 def restore_loop(st: dict[str, Any], env: Any) -> tuple[np.ndarray, np.ndarray, float, float, int]:
