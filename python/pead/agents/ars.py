@@ -184,10 +184,10 @@ def train(tc: TrainConfig, cfg: ARSConfig | None = None, resume: bool = False) -
             obs = env.reset(seed=[ep_seeds[i] for i in rows])[0]
             done = np.zeros(n, bool)
             done[len(idx):] = True
-            ret = np.zeros(n)
+            ret, batch = np.zeros(n), thetas[rows]
             while not done.all():
                 agent.observe(obs[~done])
-                obs, rew, term, trunc, info = env.step(agent.act(thetas[rows], obs, bound))
+                obs, rew, term, trunc, info = env.step(agent.act(batch, obs, bound))
                 live = ~done & ~info["autoreset"]
                 run.steps += int(live.sum())
                 ret[live] += rew[live]

@@ -64,23 +64,22 @@ class SdeNoise:
 
     def __init__(self, on: bool, every: int, hidden: int, n: int, act_dim: int, rng: np.random.Generator,
                  state: dict | None) -> None:
-        self.on, self.every, self.hidden, self.rng = on, every, hidden, rng
+        self.on, self.every, self.hidden, self.n, self.rng = on, every, hidden, n, rng
         self.theta: np.ndarray | None = None
         self.steps = 0
         if state:
             set_rng_state(rng, state["rng"])
             self.theta, self.steps = state["theta"].numpy(), int(state["steps"])
         elif self.on:
-            self.redraw(range(n), act_dim, n)
+            self.redraw(range(n), act_dim)
 
-    def redraw(self, envs, act_dim: int | None = None, n: int | None = None) -> None:
+    def redraw(self, envs, act_dim: int | None = None) -> None:
         """New Θ for ``envs``; with ``act_dim`` (an extension, or the start) every env's Θ gets
         that width. Float32, as the policy computes, so a step reads it without a copy."""
         if not self.on:
             return
         if act_dim is not None:
-            envs_n = len(self.theta) if self.theta is not None else int(n or 0)
-            self.theta = np.zeros((envs_n, self.hidden, act_dim), np.float32)
+            self.theta = np.zeros((self.n, self.hidden, act_dim), np.float32)
         assert self.theta is not None
         for i in envs:
             self.theta[i] = self.rng.standard_normal(self.theta.shape[1:])
@@ -90,7 +89,7 @@ class SdeNoise:
         self.steps += 1
         if self.on:
             assert self.theta is not None
-            self.redraw(range(len(self.theta)) if self.every and self.steps % self.every == 0 else ended)
+            self.redraw(range(self.n) if self.every and self.steps % self.every == 0 else ended)
 
     def state_dict(self) -> dict | None:
         if not self.on:
