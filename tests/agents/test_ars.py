@@ -8,7 +8,7 @@ import pytest
 from pead.agents import ars
 from pead.agents.ars import ARSAgent, ARSConfig
 from pead.errors import ConfigError
-from pead.learn.settings import TEST_SEED_BASE, TRAIN_SEED_BASE, TrainConfig
+from pead.learn.settings import TRAIN_SEED_BASE, TRAIN_SEED_STRIDE, TrainConfig, held_out_seed, tuning_seeds
 from pead.learn.stages import StagePlan
 from tiny_runs import resume_is_bit_identical, tiny
 
@@ -68,7 +68,11 @@ def test_a_pair_replays_one_episode_so_a_zero_perturbation_gives_equal_returns(t
 
 def test_pair_seeds_are_training_seeds_never_test_seeds():
     s = ars.pair_seeds(3, 10, 5)
-    assert len(set(s)) == 5 and min(s) >= TRAIN_SEED_BASE and TEST_SEED_BASE + 100 * 100 < TRAIN_SEED_BASE
+    assert len(set(s)) == 5 and s == [TRAIN_SEED_BASE + 3 * TRAIN_SEED_STRIDE + 10 + i for i in range(5)]
+    # No held-out episode of any run seed (20 per seed) and no tuning episode is a pair's.
+    last = ars.pair_seeds(TRAIN_SEED_STRIDE - 1, TRAIN_SEED_STRIDE - 1, 1)[0]
+    assert held_out_seed(TRAIN_SEED_STRIDE - 1, 20) + 20 <= ars.pair_seeds(0, 0, 1)[0]
+    assert last < tuning_seeds(0, 1).start
     assert set(s).isdisjoint(ars.pair_seeds(4, 10, 5))
     with pytest.raises(ConfigError, match="episode pairs"):
         ars.pair_seeds(0, 2**16 - 1, 2)
