@@ -267,6 +267,8 @@ def _reproduce(args: argparse.Namespace) -> int:
         return 0
     if args.target:
         return _reproduce_targets(args)
+    if args.archive:
+        raise ConfigError("invalid arguments: --archive needs --target (it holds study v0.3's runs)")
     preset = args.preset or "paper"
     spec = Path(args.spec or SPECS["paper"])
     where = args.storage or args.out or f"runs/reproduce-{preset}"
@@ -291,7 +293,9 @@ def _reproduce_targets(args: argparse.Namespace) -> int:
     then the report over all of it, whose summary is printed."""
     from pead.study.report import report
     from pead.study.storage import Storage
-    from pead.study.sweep import STUDY_DIR, TARGETS, load_target, profiles_used, target_table
+    from pead.learn.rundir import RunDir
+    from pead.study.storage import is_uri
+    from pead.study.sweep import STUDY_DIR, TARGETS, archive, load_target, profiles_used, target_table
 
     given = [f for f, v in (("--preset", args.preset), ("--spec", args.spec), ("--profile", args.profile)) if v]
     if given:
@@ -299,20 +303,30 @@ def _reproduce_targets(args: argparse.Namespace) -> int:
                           "plants and profiles (use --spec SPEC for another study)")
     targets = [load_target(n) for n in (TARGETS if args.target == "all" else [args.target])]
     where = args.storage or args.out or STUDY_DIR
+    if args.archive and is_uri(where):
+        raise ConfigError("invalid arguments: --archive with --storage: the archive is copied to and from a "
+                          "local study directory (use --out)")
     if args.dry_run:
         store = Storage(where)
+
+        def finished(name: str) -> bool:  # the archive's runs count, as they will once restored
+            return store.finished(name) or bool(args.archive) and RunDir(Path(args.archive) / "runs" / name).is_finished()
+
         if len(targets) > 1:
-            print(target_table(targets, _workers(args, [r for t in targets for r in t.runs]), store.finished))
+            print(target_table(targets, _workers(args, [r for t in targets for r in t.runs]), finished))
             print(f"study v0.3: {len(targets)} targets into {where}/runs (dry run: nothing trained)")
             return 0
         t = targets[0]
         for r in t.runs:
             print(r.name)
-        print(f"target {t.name}: {len(t.runs)} runs ({sum(store.finished(r.name) for r in t.runs)} finished) from "
+        print(f"target {t.name}: {len(t.runs)} runs ({sum(finished(r.name) for r in t.runs)} finished) from "
               f"{t.path} into {where}/runs, est. {t.minutes(_workers(args, t.runs)):.0f} min on "
               f"{_workers(args, t.runs)} workers, profiles {profiles_used(t.runs)} (dry run: nothing trained)")
         return 0
     store = _study_store(args, where)
+    if args.archive:
+        wanted = [r for t in targets for r in t.runs]
+        print(f"archive {args.archive}: {archive(args.archive, where, wanted)} finished runs restored into {where}")
     failed = 0
     for t in targets:
         results, entry = _timed_sweep(args, t.path, where, None)
@@ -322,6 +336,8 @@ def _reproduce_targets(args: argparse.Namespace) -> int:
         done = study.get("targets", {}) | {t.name: {**entry, "est_min": round(t.minutes(_workers(args, t.runs)), 1)}}
         store.write_text("study.json", json.dumps({"targets": done}, indent=2))
         print(f"target {t.name}: {len(results)} runs in {entry['wall_min']:.1f} min")
+        if args.archive:
+            print(f"archive {args.archive}: {archive(where, args.archive)} runs added")
     rep = report(store.mirror())
     print((rep / "summary.md").read_text(), end="")
     print(f"report in {rep}/report.md, summary in {rep}/summary.md")
@@ -457,6 +473,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="train nothing: print the claims × plants × learners summary of the study directories "
                          "DIR (paths or storage URIs; their runs pooled), default --out/--storage or runs/study-v03")
     rr.add_argument("--dry-run", action="store_true", help="list the study's runs and stop, training nothing")
+    rr.add_argument("--archive", default="", metavar="DIR",
+                    help="with --target: a compact copy of the study (settings, summaries, reward curves; no "
+                         "checkpoints), e.g. the committed results/study-v03: its runs are restored into --out "
+                         "first, so they are skipped as finished, and each target's finished runs are added after it")
     _add_profile_arg(rr, "every run's")
     _add_engine_args(rr)
     tu = command("tune", "an Optuna search of a learner's hyperparameters; its best trial is the tuned profile")

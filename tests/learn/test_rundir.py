@@ -65,3 +65,40 @@ def test_one_name_scheme_spells_the_run_and_hashes_the_rest():
 def test_final_reward_is_the_mean_of_the_last_tenth_and_at_least_one_episode():
     assert final_reward(np.arange(20.0)) == pytest.approx(18.5)
     assert final_reward([3.0, 7.0]) == 7.0
+
+
+def _finished_run(path, rewards):
+    rd = RunDir(path)
+    rd.write_settings(RunSettings("ars", TrainConfig(mode="pead", extend_at="2", episodes=len(rewards), seed=3), {}))
+    n = len(rewards)
+    rows = [f"{i + 1},{r!r},{i % 2 == 0},{7.5 + i},0.1,{3 if i < 2 else 6},{0.5 * i},0.0,0.0,,,,,," for i, r in enumerate(rewards)]
+    (path / RunDir.PROGRESS).write_text("episode,reward,success,peak_force_n,peak_moment_nm,action_dim,wall_time_s,"
+                                        "opt_time_s,extension_time_s,q_mean,return_to_go_mean,q_return_corr,"
+                                        "saturation_max,unexpressed_grad,policy_std_mean\n" + "\n".join(rows) + "\n")
+    (path / RunDir.CHECKPOINT).write_bytes(b"weights")
+    (path / "events.out.tfevents.1.vm").write_bytes(b"events")
+    rd.write_summary(RunSummary("ars-x", "ars", {"mode": "pead", "extend_at": "2", "seed": 3}, episodes=n,
+                                final_reward=float(rewards[-1]), eval={"held_out": {"trained": {"reward": 1.25}}}))
+    return rd
+
+
+def test_a_compact_copy_keeps_settings_summary_and_the_curve_the_report_reads(tmp_path):
+    rewards = [13.709567920400469, -4.123456789, 0.000049999, 11.5]
+    src = _finished_run(tmp_path / "run", rewards)
+    out = src.compact_to(tmp_path / "copy")
+    assert sorted(p.name for p in out.path.iterdir()) == [RunDir.CONFIG, RunDir.PROGRESS, RunDir.SUMMARY]
+    assert out.is_finished() and out.summary() == src.summary() and out.settings() == src.settings()
+    p, q = src.progress(), out.progress()
+    assert list(q) == list(RunDir.COMPACT_COLUMNS)
+    assert np.abs(q["reward"] - p["reward"]).max() <= 5e-5 and not np.array_equal(q["reward"], p["reward"])
+    for c in ("episode", "success", "action_dim"):
+        assert q[c].tolist() == p[c].tolist()
+    assert (out.file(RunDir.PROGRESS).stat().st_size < src.file(RunDir.PROGRESS).stat().st_size / 2)
+
+
+def test_an_unfinished_run_has_no_compact_copy(tmp_path):
+    rd = _finished_run(tmp_path / "run", [1.0, 2.0, 3.0])
+    rd.file(RunDir.SUMMARY).unlink()
+    with pytest.raises(ConfigError, match="not finished"):
+        rd.compact_to(tmp_path / "copy")
+    assert not (tmp_path / "copy" / RunDir.SUMMARY).exists()

@@ -5,15 +5,17 @@ fits an hour on 2 cores by the per-run costs, no run is in two of them; the comm
 runs one into the study's storage and reports it."""
 
 import json
+from pathlib import Path
 
 import pytest
 
 from pead import _native
 from pead.agents import ALGOS, registry
 from pead.cli import main
+from pead.learn.rundir import RunDir
 from pead.learn.settings import TrainConfig
 from pead.study import sweep as sweep_mod
-from pead.study.sweep import TARGETS, estimate_minutes, load_spec, load_target
+from pead.study.sweep import ARCHIVE_DIR, TARGETS, estimate_minutes, load_spec, load_target, run_summaries
 
 #: The profiles the package ships, which the targets run under (conftest hides them from other tests).
 SHIPPED = registry.PROFILES_FILE
@@ -148,3 +150,19 @@ def test_a_target_runs_into_the_study_storage_and_reports_it(tmp_path, monkeypat
     assert not (tmp_path / "runs").exists()
     assert main(["reproduce", "--target", "tiny", "--storage", store, "--dry-run"]) == 0
     assert "target tiny: 1 runs (1 finished)" in capsys.readouterr().out
+
+
+def test_every_archived_run_is_one_a_target_still_asks_for(shipped):
+    # The committed compact copy (pead reproduce --archive) is restored as finished: each of its
+    # runs must be a target's run with today's settings, and whole.
+    arch = Path(__file__).resolve().parents[2] / ARCHIVE_DIR
+    if not arch.is_dir():
+        pytest.skip(f"no {ARCHIVE_DIR} in this checkout")
+    runs = {r.name: r for n in TARGETS for r in load_target(n).runs}
+    archived = run_summaries(arch)
+    assert archived, f"{ARCHIVE_DIR} holds no finished run"
+    for s in archived:
+        rd = RunDir(arch / "runs" / s.name)
+        assert s.name in runs, f"{s.name}: in no target (remove it from {ARCHIVE_DIR})"
+        assert runs[s.name].made(rd.settings()), f"{s.name}: archived under other settings than its target's today"
+        assert len(rd.progress()["reward"]) == s.episodes == TrainConfig(**runs[s.name].train).episodes

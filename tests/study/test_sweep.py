@@ -1,14 +1,17 @@
 """Sweeps: spec parsing and validation, the specs that ship with pead, skip-finished resume, a
-real tiny sweep reported end to end, and a tiny sweep on a local Ray instance."""
+real tiny sweep reported end to end, its compact archive, and a tiny sweep on a local Ray instance."""
 
+import json
 import textwrap
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from pead.errors import ConfigError
-from pead.study.report import report
-from pead.study.sweep import SPECS, TARGETS, expand, load_spec, sweep
+from pead.learn.rundir import RunDir
+from pead.study.report import aggregate, report
+from pead.study.sweep import SPECS, TARGETS, archive, expand, load_spec, sweep
 
 TINY = """
 name = "tiny"
@@ -110,6 +113,43 @@ def test_a_local_sweep_runs_skips_finished_runs_and_resumes_an_interrupted_one(t
     for kind in ("fig6", "corners"):
         figures = sorted(out.glob(f"{kind}_paper_*.png"))
         assert len(figures) == 2 and all(f.stat().st_size > 100 for f in figures)
+
+
+def _entry(minutes):
+    return {"spec": "t.toml", "engine": "local", "cores": 2, "ran": 4, "wall_min": minutes}
+
+
+def test_an_archive_holds_finished_runs_compactly_restores_them_as_finished_and_reports_alike(tmp_path):
+    results, _ = _run_tiny(tmp_path, "local", algos='["ars"]', workers=1)
+    src, arch, fresh = tmp_path / "sweep", tmp_path / "archive", tmp_path / "fresh"
+    (src / "study.json").write_text(json.dumps({"targets": {"a": _entry(1.0)}}))
+    unfinished = src / "runs" / results[0]["name"]
+    (unfinished / "summary.json").rename(unfinished / "held.json")
+    assert archive(src, arch) == 3 and archive(src, arch) == 0  # the unfinished run waits; nothing twice
+    (unfinished / "held.json").rename(unfinished / "summary.json")
+    assert archive(src, arch) == 1
+    assert not list(arch.glob("runs/*/checkpoint.pt")) and not list(arch.glob("runs/*/events.*"))
+    (fresh / "study.json").parent.mkdir()
+    (fresh / "study.json").write_text(json.dumps({"targets": {"b": _entry(2.0)}}))
+    assert archive(arch, fresh) == 4
+    assert set(json.loads((fresh / "study.json").read_text())["targets"]) == {"a", "b"}
+    # Restored runs are finished: the same sweep into the fresh directory trains nothing.
+    assert sweep(spec(tmp_path, TINY.format(algos='["ars"]')), fresh, engine="local", workers=1, log=lambda _: None) == []
+    a, b = aggregate(src), aggregate(fresh)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].test == b[k].test
+        assert a[k].metrics["final_reward"][0] == pytest.approx(b[k].metrics["final_reward"][0], abs=1e-4)
+    assert (report(fresh) / "report.md").read_text().count("| ars |") >= 2
+    # A run archived under other hyperparameters keeps its name, and is not restored as this spec's.
+    stale = RunDir(arch / "runs" / results[1]["name"])
+    old = stale.settings()
+    stale.write_settings(replace(old, algo_config={**old.algo_config, "step": 0.5}))
+    runs = load_spec(spec(tmp_path, TINY.format(algos='["ars"]')))[1]
+    assert archive(arch, tmp_path / "other", runs) == 3
+    assert not (tmp_path / "other" / "runs" / results[1]["name"]).exists()
+    # Archiving anew replaces a copy made with other settings.
+    assert archive(src, arch) == 1 and RunDir(arch / "runs" / results[1]["name"]).settings().same_run(old)
 
 
 def test_a_tiny_sweep_runs_on_a_local_ray_instance(tmp_path):

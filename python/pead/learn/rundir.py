@@ -4,7 +4,8 @@ A run directory holds ``config.json`` (``RunSettings``: algorithm, ``TrainConfig
 algorithm's hyperparameters, profile), ``progress.csv`` (one row per episode, written by
 ``pead.learn.logs.ProgressLog``), ``checkpoint.pt`` (``pead.learn.checkpoint``) and, once a sweep
 has trained and tested it, ``summary.json`` (``RunSummary``). Every other module reads them
-through here. A missing, unreadable or corrupt file is a ``ConfigError`` naming the file.
+through here. A finished run's *compact* copy (``RunDir.compact_to``) keeps the settings, the
+summary and the progress columns a report reads, small enough to commit. A missing, unreadable or corrupt file is a ``ConfigError`` naming the file.
 torch loads only when a checkpoint is read or written."""
 
 from __future__ import annotations
@@ -76,6 +77,14 @@ class RunSettings:
     def profile(self) -> str:
         """Name of the hyperparameter profile the run started from (``TrainConfig.profile``)."""
         return self.train.profile
+
+    def same_run(self, other: RunSettings) -> bool:
+        """Whether both would train the same run: equal but for execution settings
+        (``EXECUTION_KEYS``), hyperparameters compared as config.json holds them."""
+        def key(s: RunSettings) -> Any:
+            train = {k: v for k, v in asdict(s.train).items() if k not in EXECUTION_KEYS}
+            return s.algo, train, json.loads(json.dumps(s.algo_config))  # tuples read back as lists
+        return key(self) == key(other)
 
     def to_json(self) -> dict[str, Any]:
         """config.json's form: {"algo", "profile", "train", ALGO: hyperparameters}."""
@@ -226,6 +235,31 @@ class RunDir:
     def is_finished(self) -> bool:
         """A sweep run is finished once its summary.json exists (after training and testing)."""
         return self.file(self.SUMMARY).is_file()
+
+    #: The progress.csv columns a compact copy keeps (what ``pead.study.report`` reads, and the
+    #: stage change); rewards to 1e-4, far below any difference a report resolves.
+    COMPACT_COLUMNS = ("episode", "reward", "success", "action_dim")
+
+    def compact_to(self, dest: str | Path) -> RunDir:
+        """A finished run's compact copy in ``dest``: config.json and summary.json as they are,
+        progress.csv with ``COMPACT_COLUMNS`` only, no checkpoint or events (~10 KB for 1200
+        episodes against ~0.5 MB), so a study's results fit in a repository. The copy reads as a
+        finished run (its report has no policy to replay). summary.json is written last, so a
+        killed copy is not mistaken for a finished one."""
+        if not self.is_finished():
+            raise ConfigError(f"{self.path}: not finished (no {self.SUMMARY}), nothing to archive")
+        out = RunDir(dest)
+        out.path.mkdir(parents=True, exist_ok=True)
+        p = self.progress()
+        cols = [c for c in self.COMPACT_COLUMNS if c in p]
+        rows = [",".join(f"{p[c][i]:.4f}" if c == "reward" else str(bool(p[c][i])) if c == "success"
+                         else str(int(p[c][i])) for c in cols) for i in range(len(p[cols[0]]) if cols else 0)]
+        tmp = out.file(self.PROGRESS + ".tmp")
+        tmp.write_text("\n".join([",".join(cols), *rows]) + "\n")
+        os.replace(tmp, out.file(self.PROGRESS))
+        out.write_settings(self.settings())
+        out.write_summary(self.summary())
+        return out
 
     def summary(self) -> RunSummary:
         """summary.json."""

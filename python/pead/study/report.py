@@ -434,9 +434,12 @@ def _plot_corners(sweep_dir: Path, groups: dict[GroupKey, Group], task: Task, pa
         policies: list[tuple[str, Any]] = [("fixed K̂", fixed_k_hat)]
         for algo in algos:
             pk = main_pead(groups, algo, task) or next((k for k in groups if k.algo == algo and k.task == task), None)
-            if pk:
-                run = groups[pk].runs[0]
-                policies.append((f"{algo.upper()} {pk.label}", load_policy(sweep_dir / "runs" / run.name)))
+            if not pk:
+                continue
+            run_dir = sweep_dir / "runs" / groups[pk].runs[0].name
+            # A compact copy (``pead reproduce --archive``) has no policy to replay: fixed K̂ only.
+            if RunDir(run_dir).has_checkpoint():
+                policies.append((f"{algo.upper()} {pk.label}", load_policy(run_dir)))
         config = task.config()
         for name, pol in policies:
             plot_episode(corner_episode(pol, config, error)[0], axes=sub, label=name)

@@ -29,7 +29,10 @@ Issue 25's study (v0.3) is too long for one sitting on 2 cores, so it ships as *
 (``TARGETS``: the specs under ``experiments/study-v03/``), each a slice of the study that fits in
 an hour there. Every target writes into one sweep directory (``STUDY_DIR``), so a group may take
 its seeds from several targets, and the report over that directory is the whole study
-(``pead reproduce --target NAME``). ``estimate_minutes`` says how long a list of runs takes."""
+(``pead reproduce --target NAME``). ``estimate_minutes`` says how long a list of runs takes.
+Machines that come and go lose the study directory between sittings, so its finished runs are
+also kept as a compact ``archive`` (``ARCHIVE_DIR``, committed): restored before a target, added to
+after it (``pead reproduce --target NAME --archive results/study-v03``)."""
 
 from __future__ import annotations
 
@@ -39,7 +42,7 @@ import multiprocessing
 import os
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -47,7 +50,7 @@ from pead import _toml as tomllib
 from pead.agents import ALGOS
 from pead.config import flatten
 from pead.errors import ConfigError
-from pead.learn.rundir import RunDir, RunSummary, final_reward, non_default, run_name
+from pead.learn.rundir import RunDir, RunSettings, RunSummary, final_reward, non_default, run_name
 from pead.learn.settings import TrainConfig, held_out_seed
 from pead.study.evaluation import compare
 from pead.study.storage import Storage, synced_run
@@ -61,6 +64,8 @@ SPECS = {p.stem: p for p in sorted(EXPERIMENTS.glob("*.toml"))}
 TARGETS = {p.stem: p for p in sorted((EXPERIMENTS / "study-v03").glob("*.toml"))}
 #: Where every target of the study writes its runs, unless told otherwise.
 STUDY_DIR = "runs/study-v03"
+#: The study's committed compact copy (``archive``), relative to a checkout.
+ARCHIVE_DIR = "results/study-v03"
 #: A run's minutes per training episode with one core to itself on the project's 2-core VM, from
 #: whole runs' costs there: DDPG ≈ 1 min per 300 episodes, TD3 and SAC 2–4 (3 here), PPO 2–2.5
 #: per 1200 (2.25 here), ARS 1–2 per 1200 (1.5 here). For estimates only; a learner missing here
@@ -90,6 +95,12 @@ class RunSpec:
     def algo_config(self) -> Any:
         """The algorithm's hyperparameter dataclass."""
         return ALGOS[self.algo].config(self.hyper)
+
+    def made(self, settings: RunSettings) -> bool:
+        """Whether a run directory's settings are this run's as pead resolves it today
+        (``RunSettings.same_run``): a run made under older defaults or another profile keeps
+        its name but fails this."""
+        return settings.same_run(RunSettings(self.algo, TrainConfig(**self.train), asdict(self.algo_config())))
 
 
 def _check_value(key: str, value: Any, default: Any, where: str) -> Any:
@@ -389,3 +400,29 @@ def run_summaries(sweep_dir: str | Path) -> list[RunSummary]:
     """The summary of every finished run under a sweep directory."""
     return [RunDir(p.parent).summary() for p in sorted(Path(sweep_dir).glob(f"runs/*/{RunDir.SUMMARY}"))]
 
+
+
+def archive(src: str | Path, dest: str | Path, runs: Iterable[RunSpec] | None = None) -> int:
+    """Copies every finished run of sweep directory ``src`` that ``dest`` lacks, or holds with
+    other settings, compactly (``RunDir.compact_to``), and merges ``src``'s study.json target
+    times into ``dest``'s. Both ways round: into a committed archive after a target, and from it
+    into a fresh study directory before one, whose sweep then skips those runs as finished. With
+    ``runs``, only those, and only where ``src``'s copy is what the run asks for today
+    (``RunSpec.made``), so no run made under older defaults is restored as finished. Returns
+    the count copied."""
+    src, dest = Path(src), Path(dest)
+    wanted = None if runs is None else {r.name: r for r in runs}
+    copied = 0
+    for s in run_summaries(src):
+        have, there = RunDir(src / "runs" / s.name), RunDir(dest / "runs" / s.name)
+        if wanted is not None and (s.name not in wanted or not wanted[s.name].made(have.settings())):
+            continue
+        if not there.is_finished() or not there.settings().same_run(have.settings()):
+            have.compact_to(there.path)
+            copied += 1
+    if (src / "study.json").is_file():
+        targets = json.loads((src / "study.json").read_text()).get("targets", {})
+        old = json.loads((dest / "study.json").read_text()).get("targets", {}) if (dest / "study.json").is_file() else {}
+        dest.mkdir(parents=True, exist_ok=True)
+        (dest / "study.json").write_text(json.dumps({"targets": old | targets}, indent=2) + "\n")
+    return copied
