@@ -242,8 +242,8 @@ class RunDir:
 
     def compact_to(self, dest: str | Path) -> RunDir:
         """A finished run's compact copy in ``dest``: config.json and summary.json as they are,
-        progress.csv with ``COMPACT_COLUMNS`` only, no checkpoint or events (~10 KB for 1200
-        episodes against ~0.5 MB), so a study's results fit in a repository. The copy reads as a
+        progress.csv with ``COMPACT_COLUMNS`` only, no checkpoint or events (~25 KB for 1200
+        episodes against ~1 MB), so a study's results fit in a repository. The copy reads as a
         finished run (its report has no policy to replay). summary.json is written last, so a
         killed copy is not mistaken for a finished one."""
         if not self.is_finished():
