@@ -103,6 +103,13 @@ def test_a_local_sweep_runs_skips_finished_runs_and_resumes_an_interrupted_one(t
     results, logs = _run_tiny(tmp_path, "local", workers=1)
     assert "7 finished, 1 to run" in logs[0] and [r["name"] for r in results] == [done.name]
     assert (done / "progress.csv").read_text().splitlines()[1:] == before.splitlines()[1:]
+    # A finished run made with other settings (say older defaults) keeps its name: refused, not reused.
+    rd = RunDir(done)
+    made = rd.settings()
+    rd.write_settings(replace(made, algo_config={**made.algo_config, "actor_lr": 0.5}))
+    with pytest.raises(ConfigError, match=f"other settings .* e.g. {done.name}"):
+        _run_tiny(tmp_path, "local", workers=1)
+    rd.write_settings(made)
     out = report(tmp_path / "sweep")
     md = (out / "report.md").read_text()
     # The tiny spec sets DDPG hyperparameters, so its task label names them.

@@ -91,6 +91,14 @@ class RunSettings:
         return {"algo": self.algo, "profile": self.profile, "train": asdict(self.train), self.algo: self.algo_config}
 
     @classmethod
+    def parse(cls, text: str, where: str = "config.json") -> RunSettings:
+        """From config.json's text (a run in remote storage); corrupt JSON is a ``ConfigError``."""
+        try:
+            return cls.from_json(json.loads(text), where)
+        except json.JSONDecodeError as e:
+            raise ConfigError(f"{where}: corrupt JSON ({e})") from None
+
+    @classmethod
     def from_json(cls, d: Any, where: str = "config.json") -> RunSettings:
         """From ``to_json`` output; a missing part or unknown setting is a ``ConfigError`` naming ``where``."""
         try:

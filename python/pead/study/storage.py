@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from pead.errors import ConfigError
-from pead.learn.rundir import RunDir
+from pead.learn.rundir import RunDir, RunSettings
 
 #: Seconds between looks at a training run's checkpoint (a sync follows each new one).
 POLL_S = 0.2
@@ -119,6 +119,12 @@ class Storage:
         if self.local is not None:
             return RunDir(self.local / "runs" / run).is_finished()
         return self.exists(f"runs/{run}/{RunDir.SUMMARY}")
+
+    def run_settings(self, run: str) -> RunSettings:
+        """The config.json of run ``run`` (a name under runs/)."""
+        if self.local is not None:
+            return RunDir(self.local / "runs" / run).settings()
+        return RunSettings.parse(self.read_text(f"runs/{run}/{RunDir.CONFIG}"), self.path(f"runs/{run}/{RunDir.CONFIG}"))
 
     def read_text(self, rel: str) -> str:
         if self.local is not None:

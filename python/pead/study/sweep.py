@@ -300,6 +300,14 @@ def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", w
     head["outcomes"] = _outcomes(store)  # earlier launches': what this one runs again is replaced
     store.write_text("sweep.json", json.dumps(head, indent=2))
     todo = [r for r in runs if not store.finished(r.name)]
+    # A finished run keeps its name when defaults or a profile change under it: never take it
+    # for this spec's run.
+    waiting = {r.name for r in todo}
+    stale = [r.name for r in runs if r.name not in waiting and not r.made(store.run_settings(r.name))]
+    if stale:
+        raise ConfigError(f"invalid sweep: {len(stale)} finished run(s) in {store} were made with other settings "
+                          f"than the spec asks for today (older defaults or profile?), e.g. {stale[0]}: remove them "
+                          "or sweep into another directory")
     threads = max(int(r.train.get("threads", TRAIN_FIELDS["threads"].default)) for r in runs)
     workers = workers or max(1, (os.cpu_count() or 1) // threads)
     log(f"sweep {name}: {len(runs)} runs, {len(runs) - len(todo)} finished, {len(todo)} to run "
