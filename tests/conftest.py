@@ -3,6 +3,7 @@ under CI (the `ci` profile, chosen by the CI environment variable), so a failure
 reproduces; locally it explores new examples every run."""
 
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,14 @@ from hypothesis import settings
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+
+@pytest.fixture
+def shipped_profiles(monkeypatch):
+    """The profiles pead ships (the tuned ones included), for tests of what ships with it."""
+    import pead.agents.registry as registry
+
+    monkeypatch.setattr(registry, "PROFILES_FILE", Path(registry.__file__).with_name("profiles.toml"))
 
 
 @pytest.fixture(autouse=True)

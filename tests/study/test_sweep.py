@@ -180,7 +180,7 @@ def test_the_specs_that_ship_with_pead_load_by_name():
     assert name == "paper" and len(runs) == 2 * (2 + 3) * 5 and {r.train["preset"] for r in runs} == {"hard"}
 
 
-def test_every_spec_and_study_target_that_ships_with_pead_loads():
+def test_every_spec_and_study_target_that_ships_with_pead_loads(shipped_profiles):
     # A shipped spec that names a profile or key the code no longer has fails here, not at a user's run.
     for name in SPECS:
         assert load_spec(name)[1], name
