@@ -1,5 +1,5 @@
-"""``anchor``: after a PEAD extension the deterministic actors (DDPG, TD3) can be held near the
-extended policy by a trust region (``pead.learn.extend.Anchor``). What it pins: the anchor is the
+"""``anchor``: after a PEAD extension the actors (DDPG, TD3, and SAC's mean action) can be held
+near the extended policy by a trust region (``pead.learn.extend.Anchor``). What it pins: the anchor is the
 exact extended policy, anchored updates move the policy less than free ones on the same batches,
 a checkpoint carries the anchor, and without the weight there is none."""
 
@@ -10,13 +10,19 @@ import pytest
 import torch
 
 from pead import agents
-from pead.agents import ddpg, td3
+from pead.agents import ddpg, sac, td3
 from pead.errors import ConfigError
 
 from offpolicy_cases import FAST, Chain, fill_buffer, random_inputs
 
 PAPER = Chain("3d,6d")
-AGENTS = {"ddpg": ddpg.DDPGAgent, "td3": td3.TD3Agent}
+AGENTS = {"ddpg": ddpg.DDPGAgent, "td3": td3.TD3Agent, "sac": sac.SACAgent}
+
+
+def _action(agent, x):
+    """The actor's deterministic action (SAC's mean action)."""
+    with torch.no_grad():
+        return agent.actor.deterministic(x) if isinstance(agent, sac.SACAgent) else agent.actor(x)
 
 
 def _extended(name: str, anchor: float):
@@ -31,19 +37,16 @@ def _extended(name: str, anchor: float):
 @pytest.mark.parametrize("name", sorted(AGENTS))
 def test_the_anchor_is_the_extended_policy_and_anchored_updates_stay_closer_to_it(name):
     x = random_inputs(PAPER.dim)[0].float()
-    anchored, free = _extended(name, 10.0), _extended(name, 0.0)
+    anchored, free = _extended(name, 100.0), _extended(name, 0.0)
     assert free.anchor.policy is None
-    with torch.no_grad():
-        torch.testing.assert_close(anchored.anchor.policy(x), anchored.actor(x), rtol=0, atol=0)
+    torch.testing.assert_close(anchored.anchor.action(x), _action(anchored, x), rtol=0, atol=0)
     batches = [anchored.buffer.sample(64) for _ in range(30)]
     moved = {}
     for label, agent in (("anchored", anchored), ("free", free)):
-        with torch.no_grad():
-            before = agent.actor(x).clone()
+        before = _action(agent, x).clone()
         for b in batches:
             agent.update(b)
-        with torch.no_grad():
-            moved[label] = float((agent.actor(x) - before).pow(2).mean())
+        moved[label] = float((_action(agent, x) - before).pow(2).mean())
     assert 0 < moved["anchored"] < 0.5 * moved["free"], moved
 
 
@@ -55,9 +58,8 @@ def test_a_checkpoint_carries_the_anchor(name):
         agent.update(agent.buffer.sample(16))
     fresh = AGENTS[name](12, 6, 0.8, agent.cfg, 1)
     fresh.load_state_dict(copy.deepcopy(agent.state_dict()))
-    with torch.no_grad():
-        np.testing.assert_array_equal(fresh.anchor.policy(x).numpy(), agent.anchor.policy(x).numpy())
-        assert not torch.equal(agent.anchor.policy(x), agent.actor(x)), "the actor moved, the anchor did not"
+    np.testing.assert_array_equal(fresh.anchor.action(x).numpy(), agent.anchor.action(x).numpy())
+    assert not torch.equal(agent.anchor.action(x), _action(agent, x)), "the actor moved, the anchor did not"
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))

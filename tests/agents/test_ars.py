@@ -52,9 +52,9 @@ def test_a_pair_replays_one_episode_so_a_zero_perturbation_gives_equal_returns(t
     seen = []
     real = ARSAgent.update
 
-    def record(self, delta, r_plus, r_minus):
+    def record(self, delta, r_plus, r_minus, step=None):
         seen.append((r_plus.copy(), r_minus.copy()))
-        return real(self, delta, r_plus, r_minus)
+        return real(self, delta, r_plus, r_minus, step)
 
     monkeypatch.setattr(ARSAgent, "update", record)
     monkeypatch.setattr(ARSAgent, "directions", lambda self: np.zeros((self.cfg.directions, len(self.theta))))
@@ -80,10 +80,28 @@ def test_pair_seeds_are_training_seeds_never_test_seeds():
 
 @pytest.mark.parametrize("values, field", [({"policy": "mlp"}, "ars.policy"), ({"top": 0}, "ars.top"),
                                            ({"directions": 0}, "ars.directions"), ({"noise": 0.0}, "ars.noise"),
-                                           ({"step": -1.0}, "ars.step")])
+                                           ({"step": -1.0}, "ars.step"), ({"step_final": 1.5}, "ars.step_final"),
+                                           ({"step_final": -0.1}, "ars.step_final")])
 def test_bad_hyperparameters_are_config_errors_naming_the_field(values, field):
     with pytest.raises(ConfigError, match=field):
         ARSConfig(**values)
+
+
+def test_the_step_falls_linearly_with_the_episodes_played_to_its_final_fraction(tmp_path, monkeypatch):
+    cfg = ARSConfig(step=0.2, step_final=0.25)
+    assert [cfg.step_at(p) for p in (0.0, 0.5, 1.0, 2.0)] == pytest.approx([0.2, 0.125, 0.05, 0.05])
+    assert ARSConfig(step=0.2).step_at(1.0) == 0.2  # the default keeps ARS's constant step
+    steps = []
+    real = ARSAgent.update
+
+    def record(self, delta, r_plus, r_minus, step=None):
+        steps.append(step)
+        return real(self, delta, r_plus, r_minus, step)
+
+    monkeypatch.setattr(ARSAgent, "update", record)
+    # 2 pairs = 4 episodes per iteration: the steps come after 4, 8, 12 and 16 of 16 episodes.
+    ars.train(tiny(tmp_path, mode="6d", episodes=16, num_envs=2), ARSConfig(directions=2, step=0.2, step_final=0.0))
+    assert steps == pytest.approx([0.15, 0.1, 0.05, 0.0])
 
 
 @pytest.mark.parametrize("mode, dims", [("6d", {6}), ("3d", {3}), ("pead", {3, 6})])
@@ -100,5 +118,5 @@ def test_every_ars_mode_trains(tmp_path, mode, dims, policy):
 def test_ars_resume_continues_bit_identically(tmp_path, monkeypatch, policy):
     # The normaliser's sums and the search's stream are in the checkpoint, and the pair counter
     # picks up the episode seeds where the cut run left them.
-    resume_is_bit_identical(tmp_path, monkeypatch, ars.train, ARSConfig(directions=2, policy=policy),
+    resume_is_bit_identical(tmp_path, monkeypatch, ars.train, ARSConfig(directions=2, policy=policy, step_final=0.1),
                             episodes=16, extend_at="4", checkpoint_every=4, cut=8)

@@ -43,6 +43,11 @@ class ARSConfig:
     """Perturbation scale ν, in correction-factor units for b."""
     step: float = 0.2
     """Step size α (per unit of return std)."""
+    step_final: float = 1.0
+    """α at the run's last episode as a fraction of ``step``; α falls linearly with the episodes
+    played (1: constant, ARS's own rule). The step is normalised by the returns' std, so a
+    constant α keeps θ on a random walk of fixed size around the optimum, which is all that a
+    constant-gain learner has left to lose there."""
     policy: str = "bias"
     """"bias": state-independent gains b; "linear": b + W·(s − μ)/σ (ARS V2)."""
     weight_noise: float = 0.1
@@ -59,6 +64,12 @@ class ARSConfig:
         for name in ("noise", "step", "weight_noise"):
             if not float(getattr(self, name)) > 0:
                 raise ConfigError(f"invalid config: ars.{name} = {getattr(self, name)} (must be positive)")
+        if not 0.0 <= float(self.step_final) <= 1.0:
+            raise ConfigError(f"invalid config: ars.step_final = {self.step_final} (must be in [0, 1])")
+
+    def step_at(self, progress: float) -> float:
+        """α after ``progress`` (episodes played / the run's episodes, 0 … 1) of the run."""
+        return self.step * (1.0 - (1.0 - self.step_final) * min(max(progress, 0.0), 1.0))
 
 
 class ARSAgent:
@@ -103,14 +114,17 @@ class ARSAgent:
         d[:, self.act_dim:] *= self.cfg.weight_noise
         return d
 
-    def update(self, delta: np.ndarray, r_plus: np.ndarray, r_minus: np.ndarray) -> dict[str, float]:
-        """ARS's step from the N pairs' returns; returns the step's scalars."""
+    def update(self, delta: np.ndarray, r_plus: np.ndarray, r_minus: np.ndarray,
+               step: float | None = None) -> dict[str, float]:
+        """ARS's step (α = ``step``, else the config's) from the N pairs' returns; returns the
+        step's scalars."""
         top = min(self.cfg.top, self.cfg.directions)
         k = np.argsort(-np.maximum(r_plus, r_minus), kind="stable")[:top]
         sigma = float(np.concatenate([r_plus[k], r_minus[k]]).std())
         g = ((r_plus[k] - r_minus[k])[:, None] * delta[k]).sum(0) / (top * max(sigma, 1e-8))
-        self.set_theta(self.theta + self.cfg.step * g)
-        return {"losses/return_std": sigma, "losses/step_norm": float(self.cfg.step * np.linalg.norm(g))}
+        alpha = self.cfg.step if step is None else step
+        self.set_theta(self.theta + alpha * g)
+        return {"losses/return_std": sigma, "losses/step_norm": float(alpha * np.linalg.norm(g))}
 
     def observe(self, obs: np.ndarray) -> None:
         """Adds states to the normaliser's sums (applied by ``refresh``, between iterations)."""
@@ -199,7 +213,7 @@ def train(tc: TrainConfig, cfg: ARSConfig | None = None, resume: bool = False) -
             returns[idx] = ret[:len(idx)]
         pairs += N
         tu = time.perf_counter()
-        run.losses(agent.update(delta, returns[:N], returns[N:]))
+        run.losses(agent.update(delta, returns[:N], returns[N:], cfg.step_at(run.episodes / tc.episodes)))
         agent.refresh()
         opt_time += time.perf_counter() - tu
         if run.checkpoint_due() or run.episodes >= tc.episodes:

@@ -19,6 +19,7 @@ from torch import nn
 
 from pead.agents.nets import Critic, ObsScale
 from pead.agents.registry import off_policy
+from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
@@ -65,9 +66,16 @@ class SACConfig:
     actor_hold_episodes: int = 0
     """After a PEAD extension, episodes in which only the critics learn and the actor keeps its
     extended (exact) policy (``pead.agents.ddpg.DDPGConfig.actor_hold_episodes``)."""
+    anchor: float = 0.0
+    """After a PEAD extension, the weight of a trust region that holds the actor's mean action
+    near the extended policy's (``pead.learn.extend.Anchor``, as TD3's; 0: off)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as cleanrl and SB3 do); False
     samples the untrained policy instead."""
+
+    def __post_init__(self) -> None:
+        if self.anchor < 0:
+            raise ConfigError(f"invalid config: sac.anchor = {self.anchor} (must be at least 0)")
 
 
 class SquashedGaussianActor(nn.Module):
@@ -124,6 +132,7 @@ class SACAgent:
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
         self.buffer = ReplayBuffer(cfg.buffer_size, obs_dim, act_dim, seeds.replay)
         self.rng = seeds.noise
+        self.anchor = pead_extend.Anchor(cfg.anchor, SquashedGaussianActor.deterministic)
         self._make_optimizers()
 
     def _make_optimizers(self) -> None:
@@ -183,7 +192,10 @@ class SACAgent:
 
     def _actor_step(self, obs: torch.Tensor, alpha: torch.Tensor) -> dict[str, torch.Tensor]:
         pi, logp = self.actor.sample(obs)
-        pi_loss = (alpha * logp - self.critics.min(obs, pi)).mean()
+        q = self.critics.min(obs, pi)
+        pi_loss = (alpha * logp - q).mean()
+        if self.anchor.policy is not None:
+            pi_loss = pi_loss + self.anchor.penalty(obs, self.actor.deterministic(obs), q)
         self.actor_opt.zero_grad()
         pi_loss.backward()
         self.actor_opt.step()
@@ -197,7 +209,7 @@ class SACAgent:
 
     def state_dict(self) -> dict:
         """Networks, targets, temperature and optimizers (see ``pead.learn.checkpoint``)."""
-        return {"act_dim": self.act_dim, "log_alpha": self.log_alpha.detach().clone(),
+        return {"act_dim": self.act_dim, "log_alpha": self.log_alpha.detach().clone(), **self.anchor.state_dict(),
                 **{name: getattr(self, name).state_dict() for name in ("actor", "critics", "actor_opt", "alpha_opt")}}
 
     def load_state_dict(self, state: dict) -> None:
@@ -206,6 +218,7 @@ class SACAgent:
             getattr(self, name).load_state_dict(state[name])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])
+        self.anchor.load_state_dict(state, self.actor)
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
         """PEAD: the actor's mean and log-std heads (output rows, eq. 18), both critics and both
@@ -221,6 +234,7 @@ class SACAgent:
         self.critics.extend(f)
         self.buffer.map_actions(ext)
         self._make_optimizers()
+        self.anchor.reset(self.actor)
 
 
 ALGO = off_policy("sac", SACConfig, SACAgent, "SAC")

@@ -14,7 +14,7 @@ After extension, for every state s and reduced action a_rd:
 from __future__ import annotations
 
 import copy
-from typing import Sequence, cast
+from typing import Callable, Sequence, cast
 
 import numpy as np
 import torch
@@ -118,15 +118,17 @@ def adam_moments(old_opt: torch.optim.Adam, old_params: Sequence[torch.Tensor], 
 
 
 class Anchor:
-    """A trust region toward the policy of the last extension, for the deterministic actors
-    (``anchor`` of DDPG and TD3; beyond the paper). Outside the old space the critic has seen
+    """A trust region toward the policy of the last extension (``anchor`` of DDPG, TD3 and SAC,
+    whose mean action it holds; beyond the paper). Outside the old space the critic has seen
     only exploration noise, so its action gradient there is extrapolation; an actor that follows
     it runs to the box's corners. The penalty is ``weight`` times the batch's mean |Q| times the
     mean squared distance to the anchor's action, so that the weight does not depend on the
     reward's scale (TD3+BC's normalisation, Fujimoto & Gu 2021: weight 0.4 is their α = 2.5)."""
 
-    def __init__(self, weight: float) -> None:
-        self.weight = weight
+    def __init__(self, weight: float,
+                 act: Callable[[nn.Module, torch.Tensor], torch.Tensor] = lambda m, obs: m(obs)) -> None:
+        """``act(actor, obs)``: the actor's deterministic action (a stochastic actor's mean)."""
+        self.weight, self.act = weight, act
         self.policy: nn.Module | None = None
 
     def reset(self, actor: nn.Module) -> None:
@@ -139,8 +141,14 @@ class Anchor:
         if self.policy is None:
             return 0.0
         with torch.no_grad():
-            a_0 = self.policy(obs)
+            a_0 = self.act(self.policy, obs)
         return self.weight * q.abs().mean().detach() * (a_pi - a_0).pow(2).mean()
+
+    @torch.no_grad()
+    def action(self, obs: torch.Tensor) -> torch.Tensor:
+        """The anchored policy's action (there must be one)."""
+        assert self.policy is not None
+        return self.act(self.policy, obs)
 
     def state_dict(self) -> dict[str, dict[str, torch.Tensor]]:
         """The anchor's weights under "anchor", for the agent's checkpoint (empty without one)."""

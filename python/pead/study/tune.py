@@ -136,6 +136,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "hidden": Choice((64, 128, 256)),
         "init_alpha": LogUniform(0.01, 1.0),
         "learning_starts_episode": Choice((5, 10, 20, 30)),
+        "anchor": Choice((0.0, 0.4, 2.0)),
     },
     "ppo": {
         "actor_lr": LogUniform(1e-5, 3e-3),
@@ -156,6 +157,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "top": Choice((2, 4, 8)),
         "noise": LogUniform(0.02, 0.3),
         "step": LogUniform(0.02, 0.8),
+        "step_final": Choice((1.0, 0.3, 0.1)),
         "policy": Choice(("bias", "linear")),
         "weight_noise": LogUniform(0.01, 1.0),
     },
