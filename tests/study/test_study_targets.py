@@ -71,7 +71,7 @@ def test_each_target_fits_an_hour_on_two_cores_and_no_run_is_in_two(shipped):
         assert t.minutes(workers=2) <= 60, f"{name}: {t.minutes(2):.0f} min on 2 cores"
         for r in t.runs:
             assert seen.setdefault(r.name, name) == name, f"{r.name} in {seen[r.name]} and {name}"
-    assert len(seen) == 648
+    assert len(seen) == 663
 
 
 def test_the_estimate_hands_runs_to_the_first_free_worker():
@@ -87,7 +87,7 @@ def test_reproduce_lists_the_targets_and_one_targets_runs(shipped, tmp_path, mon
     out = capsys.readouterr().out.splitlines()
     table = {line.split()[0]: line.split()[1:4] for line in out[1:-1]}
     assert table["paper-ddpg"] == ["60", "0", "30.0"] and table["paper-ppo"] == ["30", "0", "33.8"]
-    assert table["all"] == ["648", "0", "592.5"] and set(table) == {*TARGETS, "all"}
+    assert table["all"] == ["663", "0", "616.5"] and set(table) == {*TARGETS, "all"}
     assert main(["reproduce", "--target", "paper-ppo", "--dry-run", "--workers", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 31 and lines[0].startswith("ppo-3d-paper-s0")
