@@ -5,7 +5,10 @@ The fixture holds the reward column of ``pead train --episodes 40 --extend-at 20
 A change that alters the numbers on purpose (physics, defaults) regenerates it with
 ``python tests/test_pinned_run.py`` and says why in its commit. torch picks CPU kernels by
 instruction set, and a last-bit difference in one matmul grows through 40 episodes of
-learning, so the comparison is exact only on the CPU capability the fixture was made on."""
+learning, so the comparison is exact only on the CPU capability the fixture was made on. A new
+torch release changes kernels too (2.15 → 2.16 moved episode 7's reward in its fifth digit), so
+it is exact only on the torch release the fixture was made on: on another the test skips and
+says so, and the fixture is regenerated with it."""
 
 import csv
 import sys
@@ -39,6 +42,9 @@ def test_pinned_pead_ddpg_run_reproduces_the_fixture_rewards(tmp_path):
     cpu = torch.backends.cpu.get_cpu_capability()
     if f"CPU {cpu}" not in header:
         pytest.skip(f"fixture made on another CPU capability ({header.strip()}), this one is {cpu}")
+    release = torch.__version__.split("+")[0]
+    if f"torch {release}+" not in header and f"torch {release}," not in header:
+        pytest.skip(f"fixture made with another torch release ({header.strip()}), this one is {torch.__version__}")
     rows = _run(tmp_path / "run")
     assert [r["action_dim"] for r in rows] == [e["action_dim"] for e in expected]
     # Compared as the strings progress.csv holds: every bit of every reward.
