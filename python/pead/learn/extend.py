@@ -14,7 +14,7 @@ After extension, for every state s and reduced action a_rd:
 from __future__ import annotations
 
 import copy
-from typing import Callable, Sequence, cast
+from typing import Any, Callable, Sequence, cast
 
 import numpy as np
 import torch
@@ -126,7 +126,7 @@ class Anchor:
     reward's scale (TD3+BC's normalisation, Fujimoto & Gu 2021: weight 0.4 is their α = 2.5)."""
 
     def __init__(self, weight: float,
-                 act: Callable[[nn.Module, torch.Tensor], torch.Tensor] = lambda m, obs: m(obs)) -> None:
+                 act: Callable[[Any, torch.Tensor], torch.Tensor] = lambda m, obs: m(obs)) -> None:
         """``act(actor, obs)``: the actor's deterministic action (a stochastic actor's mean)."""
         self.weight, self.act = weight, act
         self.policy: nn.Module | None = None
