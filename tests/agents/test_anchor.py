@@ -37,7 +37,9 @@ def _extended(name: str, anchor: float):
 @pytest.mark.parametrize("name", sorted(AGENTS))
 def test_the_anchor_is_the_extended_policy_and_anchored_updates_stay_closer_to_it(name):
     x = random_inputs(PAPER.dim)[0].float()
-    anchored, free = _extended(name, 100.0), _extended(name, 0.0)
+    # SAC's entropy term pulls its mean without the |Q| scale the penalty has, so at DDPG's and
+    # TD3's weight (10) its anchored actor still moved 55 % as much as the free one.
+    anchored, free = _extended(name, 100.0 if name == "sac" else 10.0), _extended(name, 0.0)
     assert free.anchor.policy is None
     torch.testing.assert_close(anchored.anchor.action(x), _action(anchored, x), rtol=0, atol=0)
     batches = [anchored.buffer.sample(64) for _ in range(30)]
