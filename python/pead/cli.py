@@ -333,7 +333,8 @@ def _reproduce_targets(args: argparse.Namespace) -> int:
         failed += sum("error" in r for r in results)
         # Each target's own wall time, for the report, beside the others'.
         study = json.loads(store.read_text("study.json")) if store.exists("study.json") else {}
-        done = study.get("targets", {}) | {t.name: {**entry, "est_min": round(t.minutes(_workers(args, t.runs)), 1)}}
+        done = study.get("targets", {}) | {t.name: {**entry, "workers": _workers(args, t.runs),
+                                                   "est_min": round(t.minutes(_workers(args, t.runs)), 1)}}
         store.write_text("study.json", json.dumps({"targets": done}, indent=2))
         print(f"target {t.name}: {len(results)} runs in {entry['wall_min']:.1f} min")
         if args.archive:
@@ -361,8 +362,20 @@ def _timed_sweep(args: argparse.Namespace, spec: Path, where: str,
 
     t = time.perf_counter()
     results = sweep(spec, where, args.engine, args.workers, args.address, overrides)
-    return results, {"spec": str(spec), "engine": args.engine, "cores": os.cpu_count(), "ran": len(results),
+    return results, {"spec": _portable(spec), "engine": args.engine, "cores": os.cpu_count(),
+                     "ran": len(results),
                      "wall_min": round((time.perf_counter() - t) / 60, 2)}
+
+
+def _portable(spec: Path) -> str:
+    """A spec's path as study.json keeps it: a spec shipped with pead as ``pead/experiments/…``,
+    so a committed archive names no directory of the machine that ran it; any other as given."""
+    import pead
+
+    try:
+        return str(Path("pead") / Path(spec).resolve().relative_to(Path(pead.__file__).resolve().parent))
+    except ValueError:
+        return str(spec)
 
 
 def _workers(args: argparse.Namespace, runs: list[Any]) -> int:

@@ -12,7 +12,7 @@ import scipy.stats
 
 from pead.agents import registry
 from pead.study.records import Task
-from pead.study.report import profile_label, study_summary
+from pead.study.report import study_summary
 
 SPREAD = np.array([0.0, 0.2, 0.4, 0.1, 0.3])  # per seed: every group has the same spread
 TUNED = {"actor_lr": 4e-4, "noise_std": 0.3, "batch_size": 128}  # a tuned DDPG profile, as a search writes one
@@ -117,7 +117,13 @@ def test_the_summary_gives_each_claim_where_it_holds_ties_and_fails(study):
 
 
 def test_profiles_are_named_and_other_hyperparameters_shown_as_they_are():
-    assert profile_label("ddpg", Task("paper", "", TUNED_TASK)) == "tuned"
-    assert profile_label("ddpg", Task("paper")) == "paper"
-    assert profile_label("ddpg", Task("paper", "", "ddpg.noise_std=0.05")) == "ddpg.noise_std=0.05"
-    assert profile_label("ppo", Task("paper", "", "ppo.clip=0.1")) == "ppo.clip=0.1"  # no tuned PPO profile yet
+    assert Task("paper", "", TUNED_TASK).profile == "tuned"
+    assert Task("paper").profile == "paper"
+    assert Task("paper", "", "ddpg.noise_std=0.05").profile == "ddpg.noise_std=0.05"
+    assert Task("paper", "", "ppo.clip=0.1").profile == "ppo.clip=0.1"  # PPO has no tuned profile in this file
+
+
+def test_table_labels_name_the_tuned_profile_instead_of_listing_its_values():
+    assert Task("paper-edge", "", TUNED_TASK).label == "paper-edge [tuned]"
+    assert Task("paper-edge").label == "paper-edge"
+    assert Task("hard", "torsion_scale=0.5", "ddpg.noise_std=0.05").label == "hard+torsion_scale=0.5 [ddpg.noise_std=0.05]"

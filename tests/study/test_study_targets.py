@@ -141,6 +141,7 @@ def test_a_target_runs_into_the_study_storage_and_reports_it(tmp_path, monkeypat
         [load_spec(spec)[1][0].name]
     study = json.loads((tmp_path / "store" / "study.json").read_text())
     assert study["targets"]["tiny"]["ran"] == 1 and study["targets"]["tiny"]["est_min"] == pytest.approx(0.0, abs=0.1)
+    assert study["targets"]["tiny"]["workers"] == 1 and study["targets"]["tiny"]["spec"] == str(spec)  # not shipped
     # The report lives in the local copy of the storage, with the target's wall time; a dry run
     # then counts the run finished.
     report = next((tmp_path / "cache").rglob("report/report.md")).read_text()
@@ -164,3 +165,6 @@ def test_every_archived_run_is_one_a_target_still_asks_for(shipped):
         assert s.name in runs, f"{s.name}: in no target (remove it from {ARCHIVE_DIR})"
         assert runs[s.name].made(rd.settings()), f"{s.name}: archived under other settings than its target's today"
         assert len(rd.progress()["reward"]) == s.episodes == TrainConfig(**runs[s.name].train).episodes
+    # Its wall times name the shipped spec of each target, not a directory of the machine that ran it.
+    for name, t in json.loads((arch / "study.json").read_text())["targets"].items():
+        assert t["spec"] == f"pead/experiments/study-v03/{name}.toml" and t["workers"] >= 1

@@ -10,7 +10,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from pead.learn.rundir import RunSummary
+from pead.agents import ALGOS
+from pead.errors import ConfigError
+from pead.learn.rundir import RunSummary, non_default
 from pead.learn.settings import TrainConfig
 
 
@@ -27,10 +29,25 @@ class Task(NamedTuple):
     """Non-default hyperparameters as sorted ``algo.key=value`` pairs, "" for the defaults."""
 
     @property
+    def profile(self) -> str:
+        """The profile the hyperparameters are: "paper" when none differs from the paper's,
+        "tuned" when they are exactly their learner's tuned profile as it is committed now, else
+        the hyperparameters themselves (a search's trial, a noise sweep, a profile since retuned)."""
+        if not self.hyper:
+            return "paper"
+        algo = self.hyper.split(".", 1)[0]
+        try:
+            tuned = non_default(ALGOS[algo].profile("tuned"))
+        except (ConfigError, KeyError):
+            return self.hyper
+        return "tuned" if self.hyper == spell_hyper(algo, tuned) else self.hyper
+
+    @property
     def label(self) -> str:
-        """"preset", "preset+overrides", then any hyperparameters in brackets, for tables."""
+        """"preset", "preset+overrides", then the profile in brackets unless it is the paper's,
+        for tables."""
         base = f"{self.preset}+{self.env}" if self.env else self.preset
-        return f"{base} [{self.hyper}]" if self.hyper else base
+        return f"{base} [{self.profile}]" if self.hyper else base
 
     @property
     def slug(self) -> str:
@@ -68,14 +85,18 @@ class GroupKey(NamedTuple):
             return float("inf")
 
 
+def spell_hyper(algo: str, hyper: dict[str, Any]) -> str:
+    """Hyperparameters as ``Task.hyper`` spells them: sorted ``algo.key=value`` pairs."""
+    return ",".join(f"{algo}.{k}={v}" for k, v in sorted(hyper.items()))
+
+
 def group_of(summary: RunSummary) -> GroupKey:
     """The group a run belongs to."""
     tc = summary.train_config()
     plan, _ = tc.plan()
     stages = "pead" if plan.names == ["3d", "6d"] else "→".join(plan.names)
-    hyper = ",".join(f"{summary.algo}.{k}={v}" for k, v in sorted(summary.hyper.items()))
     return GroupKey(summary.algo, stages, str(tc.extend_at) if len(plan.names) > 1 else "",
-                    Task(tc.preset, tc.env, hyper))
+                    Task(tc.preset, tc.env, spell_hyper(summary.algo, summary.hyper)))
 
 
 @dataclass(frozen=True)

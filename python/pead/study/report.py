@@ -36,7 +36,7 @@ import numpy as np
 from pead._native import preset_names
 from pead.agents import ALGOS
 from pead.errors import ConfigError
-from pead.learn.rundir import RunDir, final_reward, non_default
+from pead.learn.rundir import RunDir, final_reward
 from pead.study.evaluation import CORNERS, corner_episode, fixed_k_hat, load_policy, run_episodes
 from pead.study.records import Group, GroupKey, RunRecord, Task, group_of
 from pead.study.stats import ALPHA, FAILS, HOLDS, NA, REPS, SEED, TIE, Comparison, Interval, expected_by_chance, iqm, \
@@ -294,25 +294,11 @@ def chance_summary(verdicts: list[dict[str, Any]]) -> str:
             f"hold: {2 * chance:.3g} clear verdicts in all.")
 
 
-def profile_label(algo: str, task: Task) -> str:
-    """The profile a task's hyperparameters are, for the summary: "paper" when none differs from
-    the paper's, "tuned" when they are exactly the learner's tuned profile (as it is now), else
-    the hyperparameters themselves."""
-    if not task.hyper:
-        return "paper"
-    try:
-        tuned = non_default(ALGOS[algo].profile("tuned"))
-    except (ConfigError, KeyError):
-        return task.hyper
-    # Spelt as records.group_of spells a task's hyperparameters.
-    return "tuned" if task.hyper == ",".join(f"{algo}.{k}={v}" for k, v in sorted(tuned.items())) else task.hyper
-
-
 def _cell_order(c: dict[str, Any]) -> tuple[int, int, str]:
     presets, algos = list(PRESETS), list(ALGOS)
     preset, algo = c["task"].preset, c["algo"]
     return (presets.index(preset) if preset in presets else len(presets),
-            algos.index(algo) if algo in algos else len(algos), profile_label(algo, c["task"]))
+            algos.index(algo) if algo in algos else len(algos), c["task"].profile)
 
 
 def plants_summary(verdicts: list[dict[str, Any]]) -> str:
@@ -335,7 +321,7 @@ def plants_summary(verdicts: list[dict[str, Any]]) -> str:
                    key=lambda n: fullest.index(n) if n in fullest else len(fullest))
     for name in names:
         cells = sorted((c for c in rows if c["name"] == name), key=_cell_order)
-        label = {id(c): f"{c['task'].preset} {c['algo'].upper()} {profile_label(c['algo'], c['task'])}" for c in cells}
+        label = {id(c): f"{c['task'].preset} {c['algo'].upper()} {c['task'].profile}" for c in cells}
         where = []
         for verdict in (HOLDS, TIE, FAILS, NA):
             these = [label[id(c)] for c in cells if c["verdict"] == verdict]
@@ -344,7 +330,7 @@ def plants_summary(verdicts: list[dict[str, Any]]) -> str:
         lines += [f"### {name}", "", "; ".join(where) + ".", "",
                   "| plant | learner | seeds | verdict | difference [90 % CI]; t-test | P(improvement) [95 % CI] |",
                   "|---|---|---|---|---|---|"]
-        lines += [f"| {c['task'].preset} | {c['algo'].upper()} {profile_label(c['algo'], c['task'])} | {c['test'].n} | "
+        lines += [f"| {c['task'].preset} | {c['algo'].upper()} {c['task'].profile} | {c['test'].n} | "
                   f"{c['verdict']} | {c['difference']} | {c['p_improvement']} |" for c in cells]
         lines.append("")
     lines += [chance_summary(rows), ""]
@@ -489,7 +475,8 @@ def _markdown(sweep_dir: Path, groups: dict[GroupKey, Group], fixed: dict[Task, 
         st = json.loads(study.read_text())
         for name, t in st.get("targets", {"": st}).items():  # pead reproduce --target: one entry each
             lines += ["", f"{'Target ' + name if name else 'Study'}: {t['ran']} runs in {t['wall_min']:.1f} min wall "
-                      f"on {t['cores']} cores ({t['engine']} engine)"
+                      f"on {t['cores']} cores ({t['engine']} engine"
+                      + (f", {t['workers']} workers)" if t.get("workers") else ")")
                       + (f", estimated {t['est_min']:.0f} min." if "est_min" in t else ".")]
     lines += ["", "Test columns pool each group's held-out episodes (every seed's run on its own seeds); fixed K̂ "
               "ran on the same episodes."]
