@@ -277,11 +277,24 @@ fn holder_inertia(g: &GeometryConfig) -> f64 {
 
 /// Builds the world with the pegs aligned at `init.initial_depth_mm`, at rest.
 pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
+    let mut world = PhysicsWorld::new();
+    world.gravity = vector(0.0, 0.0, -config.physics.gravity_m_s2);
+    world.integration_parameters = integration_parameters(&config.physics);
+    let info = build_into(&mut world, config, InteractionGroups::all());
+    (world, info)
+}
+
+/// Inserts one cell (block, peg group, robot flange and their coupling) into `world`, its
+/// colliders in `groups`: several cells can share one world, each colliding only with itself
+/// (the shared-world probe of `docs/physics.md`). The world's gravity and integration
+/// parameters are the caller's.
+pub fn build_into(
+    world: &mut PhysicsWorld,
+    config: &SimConfig,
+    groups: InteractionGroups,
+) -> SceneInfo {
     let g = &config.geometry;
     let p = &config.physics;
-    let mut world = PhysicsWorld::new();
-    world.gravity = vector(0.0, 0.0, -p.gravity_m_s2);
-    world.integration_parameters = integration_parameters(p);
 
     // The world origin (x, y) is the sensor point: the flange axis crosses the layout there.
     let bbox = layout_centre_mm(g);
@@ -312,7 +325,8 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     for col in shapes {
         let col = col
             .friction(real(p.friction))
-            .friction_combine_rule(CoefficientCombineRule::Min);
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(groups);
         world.insert_collider(col, Some(block));
     }
 
@@ -343,7 +357,8 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         .density(real(g.peg_density_kg_m3))
         .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
         .friction(real(p.friction))
-        .friction_combine_rule(CoefficientCombineRule::Min);
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .collision_groups(groups);
         world.insert_collider(col, Some(pegs));
     }
     if g.holder_mass_kg > 0.0 {
@@ -405,7 +420,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
     }
     let joint = world.insert_impulse_joint(ee, pegs, joint);
 
-    let info = SceneInfo {
+    SceneInfo {
         ee,
         pegs,
         block,
@@ -415,8 +430,7 @@ pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
         compliance_centre_m: centre_m,
         hole_centres_mm: holes,
         block_colliders: cuboids.len() + wedges.len(),
-    };
-    (world, info)
+    }
 }
 
 #[cfg(test)]

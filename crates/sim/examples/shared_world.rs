@@ -1,0 +1,231 @@
+//! Probe for issue 23: N cells in one Rapier world against one cell per world.
+//!
+//! Every contact of a cell shares its one dynamic body (the peg group), so Rapier gives each of
+//! its manifolds its own colour and a 4-lane SIMD bundle with one lane used. Cells in one world
+//! (Rapier 0.36 solves all awake bodies as one island) can fill the other lanes with other
+//! cells' manifolds of the same colour. Collision groups keep the cells apart, so they share
+//! the place and the coordinates of a one-cell world. The probe drives each cell's flange along
+//! a scripted path (to a corner error, then down, no controller) and prints, per N, the wall
+//! time per cell and physics step and whether every cell's peg trajectory is bit-identical to
+//! the same cell alone in its own world.
+//!
+//! `cargo run --release -p pead-sim --example shared_world [-- --cells 1,2,4,8 --steps 600]`
+//! `--offset-m D` spreads the cells D apart along x; `--components 1` prints, per cell, the pose
+//! components at its first differing step. Instructions: `valgrind --tool=callgrind` on
+//! `--cells N --steps S --check 0` at two S, differenced (docs/physics.md, "Several cells in one
+//! world").
+
+use pead_sim::SimConfig;
+use pead_sim::contact_filter::ContactFilter;
+use pead_sim::env::SETTLE_STEPS as SETTLE;
+use pead_sim::rapier::prelude::*;
+use pead_sim::scene::{self, SceneInfo, real, vector};
+
+mod common;
+use common::{arg, config_from_args};
+use std::time::Instant;
+
+/// Each cell's own contact filter, found by the pair's dynamic body.
+struct Filters(Vec<ContactFilter>);
+
+impl PhysicsHooks for Filters {
+    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
+        if let Some(f) = self
+            .0
+            .iter()
+            .find(|f| Some(f.body) == b1 || Some(f.body) == b2)
+        {
+            f.modify_solver_contacts(ctx);
+        }
+    }
+}
+
+/// The corner error of cell `k`: ±0.2 mm and ±0.5° per axis by the bits of `k`.
+fn corner(k: usize) -> [f64; 6] {
+    std::array::from_fn(|i| {
+        let s = if (k >> i) & 1 == 1 { -1.0 } else { 1.0 };
+        s * if i < 3 { 0.2e-3 } else { 0.5f64.to_radians() }
+    })
+}
+
+struct Shared {
+    world: PhysicsWorld,
+    cells: Vec<SceneInfo>,
+    filters: Filters,
+    starts: Vec<Pose>,
+}
+
+impl Shared {
+    /// `n` cells in one world, settled as `AssemblyEnv::new` settles one.
+    fn new(config: &SimConfig, n: usize) -> Self {
+        let (mut world, info) = scene::build(config);
+        let mut cells = vec![info];
+        for k in 1..n {
+            let g = Group::from_bits_truncate(1 << (k % 32));
+            cells.push(scene::build_into(
+                &mut world,
+                config,
+                InteractionGroups::new(g, g, InteractionTestMode::And),
+            ));
+        }
+        // The first cell keeps `all()` groups only when alone; with company it takes group 0.
+        if n > 1 {
+            let g = Group::from_bits_truncate(1);
+            let hs: Vec<ColliderHandle> = world.colliders.iter().map(|(h, _)| h).collect();
+            for h in hs {
+                let c = &mut world.colliders[h];
+                let body = c.parent();
+                if body == Some(cells[0].pegs) || body == Some(cells[0].block) {
+                    c.set_collision_groups(InteractionGroups::new(g, g, InteractionTestMode::And));
+                }
+            }
+        }
+        // `--offset-m D`: cell k is moved k·D along x, out of the others' AABBs (D = 0: all in
+        // one place, apart only by their collision groups).
+        let offset_m: f64 = arg("--offset-m", "0")
+            .parse()
+            .expect("--offset-m is a distance");
+        if offset_m != 0.0 {
+            for (k, c) in cells.iter().enumerate().skip(1) {
+                for b in [c.block, c.pegs, c.ee] {
+                    let mut p = *world.bodies[b].position();
+                    p.translation.x += real(k as f64 * offset_m);
+                    world.bodies[b].set_position(p, true);
+                }
+            }
+        }
+        let filters = Filters(
+            cells
+                .iter()
+                .map(|c| ContactFilter::new(&config.physics, c.pegs))
+                .collect(),
+        );
+        let starts = cells
+            .iter()
+            .map(|c| *world.bodies[c.ee].position())
+            .collect();
+        let mut s = Self {
+            world,
+            cells,
+            filters,
+            starts,
+        };
+        for _ in 0..SETTLE {
+            s.step();
+        }
+        s
+    }
+
+    fn step(&mut self) {
+        let before = Filters(self.filters.0.clone());
+        for f in &mut self.filters.0 {
+            f.record(&self.world.bodies);
+        }
+        self.world.step_with_events(&before, &());
+    }
+
+    /// The flange of every cell at physics step `t` of the scripted path: to its corner error
+    /// over 20 steps, then down at 1 µm per step (1 mm/s at 1 ms).
+    fn drive(&mut self, first: usize, t: usize) {
+        for (k, c) in self.cells.iter().enumerate() {
+            let e = corner(first + k);
+            let a = (t as f64 / 20.0).min(1.0);
+            let down = t.saturating_sub(20) as f64 * 1e-6;
+            let s = self.starts[k];
+            let pose = Pose::from_parts(
+                s.translation + vector(e[0] * a, e[1] * a, e[2] * a - down),
+                Rotation::from_scaled_axis(vector(e[3] * a, e[4] * a, e[5] * a)) * s.rotation,
+            );
+            self.world.bodies[c.ee].set_next_kinematic_position(pose);
+        }
+    }
+
+    /// Runs the path; returns each cell's peg-group pose bits after every step.
+    fn run(&mut self, first: usize, steps: usize) -> Vec<Vec<u64>> {
+        let mut traj = vec![Vec::new(); self.cells.len()];
+        for t in 1..=steps {
+            self.drive(first, t);
+            self.step();
+            for (k, c) in self.cells.iter().enumerate() {
+                let p = self.world.bodies[c.pegs].position();
+                let q = p.rotation;
+                traj[k].extend(
+                    [
+                        p.translation.x,
+                        p.translation.y,
+                        p.translation.z,
+                        q.x,
+                        q.y,
+                        q.z,
+                        q.w,
+                    ]
+                    .map(|v| f64::from(v).to_bits()),
+                );
+            }
+        }
+        traj
+    }
+}
+
+/// Where two pose-bit trajectories first differ: (physics step, largest |Δ| of a pose component
+/// at that step, largest |Δ| over the run), in m and quaternion units; `None` if bit-identical.
+fn divergence(a: &[u64], b: &[u64]) -> Option<(usize, f64, f64)> {
+    let d = |i: usize| (f64::from_bits(a[i]) - f64::from_bits(b[i])).abs();
+    let first = (0..a.len()).find(|&i| a[i] != b[i])? / 7;
+    let at = (first * 7..first * 7 + 7).map(d).fold(0.0, f64::max);
+    if arg("--components", "0") == "1" {
+        println!(
+            "    step {} Δ per component (x y z m, qx qy qz qw): {:?}",
+            first + 1,
+            (first * 7..first * 7 + 7)
+                .map(|i| format!("{:.1e}", d(i)))
+                .collect::<Vec<_>>()
+        );
+    }
+    Some((first + 1, at, (0..a.len()).map(d).fold(0.0, f64::max)))
+}
+
+fn main() {
+    let (preset, config) = config_from_args();
+    let steps: usize = arg("--steps", "600").parse().expect("--steps is a count");
+    let sizes: Vec<usize> = arg("--cells", "1,2,4,8")
+        .split(',')
+        .map(|s| s.parse().expect("--cells: comma-separated counts"))
+        .collect();
+    let check = arg("--check", "1") == "1";
+    let most = *sizes.iter().max().expect("one size");
+    println!("preset {preset}, {steps} physics steps per cell");
+    // Each cell alone in its own world: the reference trajectories.
+    let alone: Vec<Vec<u64>> = if check {
+        (0..most)
+            .map(|k| Shared::new(&config, 1).run(k, steps).remove(0))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut largest: Option<Vec<Vec<u64>>> = None;
+    for &n in sizes.iter().rev() {
+        let mut shared = Shared::new(&config, n);
+        let t = Instant::now();
+        let traj = shared.run(0, steps);
+        let us = t.elapsed().as_secs_f64() * 1e6 / (steps * n) as f64;
+        println!("cells {n}: {us:.2} µs per cell and physics step");
+        if !check {
+            continue;
+        }
+        for (k, tr) in traj.iter().enumerate() {
+            let vs = |r: &[u64]| match divergence(tr, r) {
+                None => "bit-identical".to_string(),
+                Some((step, at, max)) => {
+                    format!("differs from step {step} ({at:.1e}, at most {max:.1e})")
+                }
+            };
+            let big = largest.as_ref().map_or(String::new(), |l| {
+                format!("; vs the {}-cell world: {}", l.len(), vs(&l[k]))
+            });
+            println!("  cell {k}: vs alone: {}{big}", vs(&alone[k]));
+        }
+        largest.get_or_insert(traj);
+    }
+}
