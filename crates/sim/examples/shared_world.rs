@@ -11,9 +11,11 @@
 //!
 //! `cargo run --release -p pead-sim --example shared_world [-- --cells 1,2,4,8 --steps 600]`
 //! `--offset-m D` spreads the cells D apart along x; `--components 1` prints, per cell, the pose
-//! components at its first differing step. Instructions: `valgrind --tool=callgrind` on
-//! `--cells N --steps S --check 0` at two S, differenced (docs/physics.md, "Several cells in one
-//! world").
+//! components at its first differing step; `--dump 1` prints cell 0's pairs, manifolds, solver
+//! contacts and impulses after the first two steps (diff two runs to see what differs). Build
+//! with `--features canonical-colours` for the colouring that makes cells independent.
+//! Instructions: `valgrind --tool=callgrind` on `--cells N --steps S --check 0` at two S,
+//! differenced (docs/physics.md, "Several cells in one world").
 
 use pead_sim::SimConfig;
 use pead_sim::contact_filter::ContactFilter;
@@ -141,12 +143,32 @@ impl Shared {
         }
     }
 
+    /// Cell 0's pairs, manifolds, solver contacts and impulses after step `t` (`--dump 1`).
+    fn dump(&self, t: usize) {
+        let c = &self.cells[0];
+        for (h, col) in self.world.colliders.iter() {
+            if col.parent() != Some(c.pegs) {
+                continue;
+            }
+            for pair in self.world.narrow_phase.contact_pairs_with(h) {
+                for (mi, m) in pair.manifolds().iter().enumerate() {
+                    let sc: Vec<String> = m.data.solver_contacts.iter().map(|s| format!("d{:.3e}", f64::from(s.dist))).collect();
+                    let imp: Vec<String> = m.points.iter().map(|p| format!("{:.4e}", f64::from(p.data.impulse))).collect();
+                    println!("t{t} pair {:?}-{:?} m{mi} pts {} n {:?} solver {:?} imp {:?}", pair.collider1.into_raw_parts(), pair.collider2.into_raw_parts(), m.points.len(), m.data.normal, sc, imp);
+                }
+            }
+        }
+    }
+
     /// Runs the path; returns each cell's peg-group pose bits after every step.
     fn run(&mut self, first: usize, steps: usize) -> Vec<Vec<u64>> {
         let mut traj = vec![Vec::new(); self.cells.len()];
         for t in 1..=steps {
             self.drive(first, t);
             self.step();
+            if arg("--dump", "0") == "1" && t <= 2 {
+                self.dump(t);
+            }
             for (k, c) in self.cells.iter().enumerate() {
                 let p = self.world.bodies[c.pegs].position();
                 let q = p.rotation;
