@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pead.study.records import GroupKey, Task
-from pead.study.report import aggregate, aggregate_scores, chance_summary, claims, run_metrics
+from pead.study.report import _markdown, aggregate, aggregate_scores, chance_summary, claims, run_metrics
 from pead.study.stats import Interval, paired
 
 
@@ -53,6 +53,19 @@ def test_runs_that_differ_in_a_hyperparameter_are_separate_groups(tmp_path):
     assert {k.task for k in groups} == {Task("paper", "", "ddpg.noise_std=0.05"), Task("paper", "", "ddpg.noise_std=0.1")}
     assert all(g.seeds == 2 for g in groups.values())
     assert Task("paper", "", "ddpg.noise_std=0.1").label == "paper [ddpg.noise_std=0.1]"
+
+
+def test_fixed_k_hat_is_one_row_per_plant_whatever_the_learners_hyperparameters(tmp_path):
+    # Two tasks on one plant (a noise sweep, or TD3 and SAC tuned): fixed K̂ has no
+    # hyperparameters, so the table gives it once, pooled over both tasks' held-out seeds.
+    for s in range(2):
+        for sigma in (0.05, 0.1):
+            _fake_run(tmp_path, f"d6-{sigma}-{s}", "ddpg", "6d", s, np.full(20, sigma), hyper={"noise_std": sigma})
+    groups = aggregate(tmp_path)
+    stats = {"episodes": 10, "reward": 0.9, "success": 1.0, "peak_force_n": 12.0, "peak_moment_nm": 0.3}
+    fixed = {task: {10_000 + 10 * s: stats for s in range(2)} for task in {k.task for k in groups}}
+    rows = [line for line in _markdown(tmp_path, groups, fixed, [], {}).splitlines() if line.startswith("| fixed K̂ |")]
+    assert rows == ["| fixed K̂ | paper | — | — | — | — | — | — | — | — | 0.900 | 100.0 % | 12.00 | 0.300 |"]
 
 def test_aggregation_and_claims_on_synthetic_runs(tmp_path):
     slow = np.concatenate([np.linspace(0, 12, 200), np.full(100, 12.0)])

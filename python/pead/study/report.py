@@ -450,9 +450,14 @@ def _markdown(sweep_dir: Path, groups: dict[GroupKey, Group], fixed: dict[Task, 
                      f"{_pm(m['opt_ext_time_s'], '.1f')} | {_pm(m['wall_time_s'], '.0f')} | {t['reward']:.3f} | "
                      f"{100 * t['success']:.1f} % | "
                      f"{t['peak_force_n']:.2f} | {t['peak_moment_nm']:.3f} |")
+    # Fixed K̂ has no hyperparameters: one row per plant, its held-out episodes pooled over every
+    # task on that plant (a seed's episodes are the same whichever learner's run named them).
+    plants: dict[Task, dict[int, dict[str, float]]] = {}
     for task, by_seed in fixed.items():
+        plants.setdefault(Task(task.preset, task.env), {}).update(by_seed)
+    for plant, by_seed in plants.items():
         f = _pooled(by_seed)
-        lines.append(f"| fixed K̂ | {task.label} | — | — | — | — | — | — | — | — | {f['reward']:.3f} | "
+        lines.append(f"| fixed K̂ | {plant.label} | — | — | — | — | — | — | — | — | {f['reward']:.3f} | "
                      f"{100 * f['success']:.1f} % | {f['peak_force_n']:.2f} | {f['peak_moment_nm']:.3f} |")
     lines += ["", "## Table I: optimisation + extension time, s (mean ± std over seeds)", "",
               "| algo | preset | 3-D | 6-D | PEAD |", "|---|---|---|---|---|"]
