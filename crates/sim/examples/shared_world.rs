@@ -14,6 +14,8 @@
 //! components at its first differing step; `--dump 1` prints cell 0's pairs, manifolds, solver
 //! contacts and impulses after the first two steps (diff two runs to see what differs). Build
 //! with `--features canonical-colours` for the colouring that makes cells independent.
+//! `--reset-check 1` puts one cell of a 2-cell world back to its settled state alone and checks
+//! that the reset is history-free and leaves the other cell alone.
 //! Instructions: `valgrind --tool=callgrind` on `--cells N --steps S --check 0` at two S,
 //! differenced (docs/physics.md, "Several cells in one world").
 
@@ -49,6 +51,13 @@ fn corner(k: usize) -> [f64; 6] {
         let s = if (k >> i) & 1 == 1 { -1.0 } else { 1.0 };
         s * if i < 3 { 0.2e-3 } else { 0.5f64.to_radians() }
     })
+}
+
+/// One cell's settled state, to put it back alone (`--reset-check 1`).
+struct CellSnapshot {
+    bodies: Vec<RigidBody>,
+    colliders: Vec<(Collider, usize)>,
+    joint: ImpulseJoint,
 }
 
 struct Shared {
@@ -143,6 +152,101 @@ impl Shared {
         }
     }
 
+    /// Cell `k`'s settled state: its bodies, its colliders in creation order (with the index of
+    /// their parent in `bodies`) and its joint.
+    fn snapshot(&self, k: usize) -> CellSnapshot {
+        let c = &self.cells[k];
+        let handles = [c.block, c.pegs, c.ee];
+        let mut colliders: Vec<(ColliderHandle, Collider, usize)> = self
+            .world
+            .colliders
+            .iter()
+            .filter_map(|(h, col)| {
+                let parent = handles.iter().position(|b| Some(*b) == col.parent())?;
+                Some((h, col.clone(), parent))
+            })
+            .collect();
+        colliders.sort_by_key(|(h, _, _)| h.into_raw_parts().0);
+        CellSnapshot {
+            bodies: handles
+                .iter()
+                .map(|h| self.world.bodies[*h].clone())
+                .collect(),
+            colliders: colliders.into_iter().map(|(_, c, p)| (c, p)).collect(),
+            joint: self
+                .world
+                .impulse_joints
+                .get(c.joint)
+                .expect("the cell's joint")
+                .clone(),
+        }
+    }
+
+    /// Puts cell `k` back to `snap` inside the shared world: the joint, the colliders (last
+    /// first) and the bodies (last first) are removed, then re-inserted in creation order, so
+    /// the arenas hand back the same indices; the pairs start cold, the joint keeps its
+    /// settled impulses. Panics if a handle index changes.
+    fn reset_cell(&mut self, k: usize, snap: &CellSnapshot, config: &SimConfig) {
+        let c = self.cells[k].clone();
+        self.world.remove_impulse_joint(c.joint);
+        let mut mine: Vec<ColliderHandle> = self
+            .world
+            .colliders
+            .iter()
+            .filter(|(_, col)| {
+                [c.block, c.pegs, c.ee]
+                    .iter()
+                    .any(|b| Some(*b) == col.parent())
+            })
+            .map(|(h, _)| h)
+            .collect();
+        mine.sort_by_key(|h| h.into_raw_parts().0);
+        let old: Vec<u32> = mine.iter().map(|h| h.into_raw_parts().0).collect();
+        for h in mine.iter().rev() {
+            self.world.remove_collider(*h);
+        }
+        for b in [c.ee, c.pegs, c.block] {
+            self.world.remove_body(b);
+        }
+        let bodies: Vec<RigidBodyHandle> = snap
+            .bodies
+            .iter()
+            .map(|b| self.world.insert_body(b.clone()))
+            .collect();
+        assert_eq!(
+            bodies
+                .iter()
+                .map(|h| h.into_raw_parts().0)
+                .collect::<Vec<_>>(),
+            [c.block, c.pegs, c.ee]
+                .iter()
+                .map(|h| h.into_raw_parts().0)
+                .collect::<Vec<_>>()
+        );
+        let new: Vec<u32> = snap
+            .colliders
+            .iter()
+            .map(|(col, p)| {
+                self.world
+                    .insert_collider(col.clone(), Some(bodies[*p]))
+                    .into_raw_parts()
+                    .0
+            })
+            .collect();
+        assert_eq!(new, old, "collider indices come back in creation order");
+        let joint = self
+            .world
+            .insert_impulse_joint(bodies[2], bodies[1], snap.joint.data);
+        self.world
+            .impulse_joints
+            .get_mut(joint, false)
+            .expect("just inserted")
+            .impulses = snap.joint.impulses;
+        let cell = &mut self.cells[k];
+        (cell.block, cell.pegs, cell.ee, cell.joint) = (bodies[0], bodies[1], bodies[2], joint);
+        self.filters.0[k] = ContactFilter::new(&config.physics, bodies[1]);
+    }
+
     /// Cell 0's pairs, manifolds, solver contacts and impulses after step `t` (`--dump 1`).
     fn dump(&self, t: usize) {
         let c = &self.cells[0];
@@ -152,9 +256,26 @@ impl Shared {
             }
             for pair in self.world.narrow_phase.contact_pairs_with(h) {
                 for (mi, m) in pair.manifolds().iter().enumerate() {
-                    let sc: Vec<String> = m.data.solver_contacts.iter().map(|s| format!("d{:.3e}", f64::from(s.dist))).collect();
-                    let imp: Vec<String> = m.points.iter().map(|p| format!("{:.4e}", f64::from(p.data.impulse))).collect();
-                    println!("t{t} pair {:?}-{:?} m{mi} pts {} n {:?} solver {:?} imp {:?}", pair.collider1.into_raw_parts(), pair.collider2.into_raw_parts(), m.points.len(), m.data.normal, sc, imp);
+                    let sc: Vec<String> = m
+                        .data
+                        .solver_contacts
+                        .iter()
+                        .map(|s| format!("d{:.3e}", f64::from(s.dist)))
+                        .collect();
+                    let imp: Vec<String> = m
+                        .points
+                        .iter()
+                        .map(|p| format!("{:.4e}", f64::from(p.data.impulse)))
+                        .collect();
+                    println!(
+                        "t{t} pair {:?}-{:?} m{mi} pts {} n {:?} solver {:?} imp {:?}",
+                        pair.collider1.into_raw_parts(),
+                        pair.collider2.into_raw_parts(),
+                        m.points.len(),
+                        m.data.normal,
+                        sc,
+                        imp
+                    );
                 }
             }
         }
@@ -226,6 +347,10 @@ fn main() {
     } else {
         Vec::new()
     };
+    if arg("--reset-check", "0") == "1" {
+        reset_check(&config, steps, &alone);
+        return;
+    }
     let mut largest: Option<Vec<Vec<u64>>> = None;
     for &n in sizes.iter().rev() {
         let mut shared = Shared::new(&config, n);
@@ -250,4 +375,39 @@ fn main() {
         }
         largest.get_or_insert(traj);
     }
+}
+
+/// A 2-cell world runs the path, cell 1 is put back to its settled state alone, and both run the
+/// path again from its start (cell 0 from where it stands): is cell 1's second run its one-cell
+/// world's run, and is cell 0's the same as in a world where cell 1 was not reset?
+fn reset_check(config: &SimConfig, steps: usize, alone: &[Vec<u64>]) {
+    let mut shared = Shared::new(config, 2);
+    let snap = shared.snapshot(1);
+    let first = shared.run(0, steps);
+    shared.reset_cell(1, &snap, config);
+    let second = shared.run(0, steps);
+    shared.reset_cell(1, &snap, config);
+    let third = shared.run(0, steps);
+    let mut undisturbed = Shared::new(config, 2);
+    let through: Vec<u64> = (0..2)
+        .flat_map(|_| undisturbed.run(0, steps).remove(0))
+        .collect();
+    let vs = |a: &[u64], b: &[u64]| match divergence(a, b) {
+        None => "bit-identical".to_string(),
+        Some((step, at, max)) => format!("differs from step {step} ({at:.1e}, at most {max:.1e})"),
+    };
+    println!("cell 1, first run vs alone: {}", vs(&first[1], &alone[1]));
+    println!(
+        "cell 1, run after its reset vs alone: {}",
+        vs(&second[1], &alone[1])
+    );
+    println!(
+        "cell 1, run after a second reset vs after the first: {}",
+        vs(&third[1], &second[1])
+    );
+    let cell0: Vec<u64> = first[0].iter().chain(&second[0]).copied().collect();
+    println!(
+        "cell 0 across cell 1's reset vs without it: {}",
+        vs(&cell0, &through)
+    );
 }
