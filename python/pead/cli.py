@@ -333,8 +333,9 @@ def _reproduce_targets(args: argparse.Namespace) -> int:
         failed += sum("error" in r for r in results)
         # Each target's own wall time, for the report, beside the others'.
         study = json.loads(store.read_text("study.json")) if store.exists("study.json") else {}
-        done = study.get("targets", {}) | {t.name: {**entry, "workers": _workers(args, t.runs),
-                                                   "est_min": round(t.minutes(_workers(args, t.runs)), 1)}}
+        workers = _workers(args, t.runs)
+        done = study.get("targets", {}) | {t.name: {**entry, "workers": workers,
+                                                   "est_min": round(t.minutes(workers), 1)}}
         store.write_text("study.json", json.dumps({"targets": done}, indent=2))
         print(f"target {t.name}: {len(results)} runs in {entry['wall_min']:.1f} min")
         if args.archive:

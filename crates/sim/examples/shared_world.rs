@@ -64,6 +64,8 @@ struct Shared {
     world: PhysicsWorld,
     cells: Vec<SceneInfo>,
     filters: Filters,
+    /// `filters` as they were before the current step's record, for the hook.
+    before: Filters,
     starts: Vec<Pose>,
 }
 
@@ -119,6 +121,7 @@ impl Shared {
         let mut s = Self {
             world,
             cells,
+            before: Filters(filters.0.clone()),
             filters,
             starts,
         };
@@ -129,11 +132,13 @@ impl Shared {
     }
 
     fn step(&mut self) {
-        let before = Filters(self.filters.0.clone());
+        // The hook sees each filter as it was before this step's record (as `env::physics_step`
+        // does); the copy reuses one buffer, so the measured loop allocates nothing of its own.
+        self.before.0.clone_from(&self.filters.0);
         for f in &mut self.filters.0 {
             f.record(&self.world.bodies);
         }
-        self.world.step_with_events(&before, &());
+        self.world.step_with_events(&self.before, &());
     }
 
     /// The flange of every cell at physics step `t` of the scripted path: to its corner error
@@ -284,10 +289,11 @@ impl Shared {
     /// Runs the path; returns each cell's peg-group pose bits after every step.
     fn run(&mut self, first: usize, steps: usize) -> Vec<Vec<u64>> {
         let mut traj = vec![Vec::new(); self.cells.len()];
+        let dump = arg("--dump", "0") == "1";
         for t in 1..=steps {
             self.drive(first, t);
             self.step();
-            if arg("--dump", "0") == "1" && t <= 2 {
+            if dump && t <= 2 {
                 self.dump(t);
             }
             for (k, c) in self.cells.iter().enumerate() {
