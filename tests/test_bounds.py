@@ -77,9 +77,9 @@ def test_valid_values_over_the_work_budget_name_the_fields_that_set_it():
     with pytest.raises(ConfigError, match=r"a control step .*physics\.dt_s"):
         AssemblyVecEnv(config={"physics.dt_s": 1e-5, "physics.solver_iterations": 64,
                                "physics.pgs_iterations": 64})
-    with pytest.raises(ConfigError, match=r"a reset .*init\.approach_s"):
-        AssemblyVecEnv(config={"physics.dt_s": 1e-5, "physics.control_period_s": 1e-4,
-                               "init.approach_s": 10.0})
+    with pytest.raises(ConfigError, match=r"init\.approach_s"):
+        # A reset takes one control period of its world, so its approach fits in one.
+        AssemblyVecEnv(config={"init.approach_s": 10.0})
 
 
 def test_a_valid_but_slow_config_warns_before_building():

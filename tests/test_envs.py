@@ -197,7 +197,7 @@ def test_the_gymnasium_env_shows_its_contacts_after_a_step():
 
 
 def test_contact_impulses_balance_the_sensor_against_a_frictionless_wall():
-    cfg = PeadConfig.from_dict({"physics.friction": 0.0, "init.approach_s": 0.2}, PeadConfig.preset("paper-isotropic"))
+    cfg = PeadConfig.from_dict({"physics.friction": 0.0, "init.approach_s": 0.2, "physics.control_period_s": 0.2}, PeadConfig.preset("paper-isotropic"))
     env = AssemblyVecEnv(num_envs=1, config=cfg)
     obs, _ = env.reset(options={"initial_errors": np.array([[0.15, 0, 0, 0, 0, 0]])})
     c = env.contacts(0)

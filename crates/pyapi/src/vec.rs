@@ -295,8 +295,8 @@ impl PyVecSim {
 
     /// Actual peg-group poses (n, 6): x, y, z mm and rotation vector rad, in the hole frame.
     fn peg_poses<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let envs = self.sim()?.envs();
-        Ok(Array2::from_shape_fn((envs.len(), 6), |(i, j)| envs[i].peg_pose()[j]).into_pyarray(py))
+        let poses = self.sim()?.peg_poses();
+        Ok(Array2::from_shape_fn((poses.len(), 6), |(i, j)| poses[i][j]).into_pyarray(py))
     }
 
     /// Env i's peg/block contact points after the last physics step, as arrays: `point_mm`
@@ -305,10 +305,9 @@ impl PyVecSim {
     fn contacts<'py>(&mut self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
         let sim = self.sim()?;
         let n = sim.len();
-        let env = sim.envs().get(i).ok_or_else(|| {
+        let cs = sim.contacts(i).map_err(|_| {
             ActionError::new_err(format!("env index {i} out of range for {n} envs"))
         })?;
-        let cs = env.contacts();
         let k = cs.len();
         let d = PyDict::new(py);
         d.set_item(

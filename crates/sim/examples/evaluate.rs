@@ -64,41 +64,44 @@ impl Summary {
     }
 }
 
-/// Runs seeds 0..n with the constant `action`, keeping every env busy until the queue is empty.
+/// Runs seeds 0..n with the constant `action`, in rounds of one episode per env (as
+/// `pead.rollout` does): an env whose episode has ended runs on, its results ignored, until the
+/// round's last episode ends.
 fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
     let envs = sim.len();
     let mut out = Vec::with_capacity(n);
-    // Per env: the seed it is running (None once the queue is empty), its return so far.
-    let mut seed: Vec<Option<u64>> = (0..envs).map(|i| (i < n).then_some(i as u64)).collect();
-    let mut ret = vec![0.0; envs];
-    let mut next = envs.min(n) as u64;
-    // Idle envs run a throw-away episode so that `VecSim::step` can step the whole batch.
-    let dummy = |i: usize| u64::MAX - i as u64;
-    let seeds: Vec<u64> = seed
-        .iter()
-        .enumerate()
-        .map(|(i, s)| s.unwrap_or(dummy(i)))
-        .collect();
-    sim.reset(&seeds).expect("seed count matches");
-    let cfg = sim.envs()[0].config().init.clone();
+    let init = sim.config().init.clone();
     let actions = vec![action; envs];
-    while seed.iter().any(Option::is_some) {
-        let results = sim.step(&actions).expect("finite actions, no divergence");
-        for (i, r) in results.iter().enumerate() {
-            if seed[i].is_some() {
+    for first in (0..n).step_by(envs) {
+        // Envs past the last seed run a throw-away episode.
+        let seeds: Vec<u64> = (0..envs).map(|i| (first + i) as u64).collect();
+        let live = n.min(first + envs) - first;
+        sim.reset(&seeds).expect("seed count matches");
+        let errors: Vec<Vec6> = (0..envs)
+            .map(|i| sim.initial_error(i).expect("index in range"))
+            .collect();
+        let mut ret = vec![0.0; envs];
+        let mut done = vec![false; envs];
+        while done[..live].iter().any(|d| !d) {
+            let results = sim
+                .step_autoreset(&actions)
+                .expect("finite actions, no divergence");
+            for (i, r) in results.iter().enumerate().take(live) {
+                if done[i] || r.info.autoreset {
+                    continue;
+                }
                 ret[i] += r.reward;
-            }
-            if !(r.terminated || r.truncated) {
-                continue;
-            }
-            if seed[i].is_some() {
-                let e = sim.envs()[i].initial_error();
+                if !(r.terminated || r.truncated) {
+                    continue;
+                }
+                done[i] = true;
+                let e = errors[i];
                 let sq: f64 = (0..6)
                     .map(|k| {
                         let range = if k < 3 {
-                            cfg.position_error_mm
+                            init.position_error_mm
                         } else {
-                            cfg.rotation_error_rad
+                            init.rotation_error_rad
                         };
                         if range > 0.0 {
                             (e[k] / range).powi(2)
@@ -107,7 +110,6 @@ fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
                         }
                     })
                     .sum();
-                let error_frac = (sq / 6.0).sqrt();
                 out.push(Episode {
                     success: r.info.success,
                     overload: r.info.overload,
@@ -116,14 +118,9 @@ fn run(sim: &mut VecSim, n: usize, action: Vec6) -> Vec<Episode> {
                     peak_moment_nm: r.info.peak_moment_nm,
                     steps: r.info.steps,
                     ret: ret[i],
-                    error_frac,
+                    error_frac: (sq / 6.0).sqrt(),
                 });
             }
-            ret[i] = 0.0;
-            seed[i] = ((next as usize) < n).then_some(next);
-            next += seed[i].is_some() as u64;
-            sim.reset_one(i, seed[i].unwrap_or(dummy(i)))
-                .expect("index in range");
         }
     }
     out

@@ -173,7 +173,7 @@ fn main() {
     }
     let reset_us = t.elapsed().as_secs_f64() * 1e6 / n as f64;
     println!(
-        "reset (snapshot restore + {:.0} ms approach): {reset_us:.1} µs",
+        "reset (the cell re-inserted, held, then a {:.0} ms approach: one control period): {reset_us:.1} µs",
         config.init.approach_s * 1e3
     );
 

@@ -90,3 +90,20 @@ impl PhysicsHooks for ContactFilter {
         });
     }
 }
+
+/// The filters of every cell of a shared world: a pair is filtered by the cell whose peg group
+/// it touches (a pair never touches two cells).
+pub struct CellFilters<'a>(pub &'a [ContactFilter]);
+
+impl PhysicsHooks for CellFilters<'_> {
+    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
+        if let Some(f) = self
+            .0
+            .iter()
+            .find(|f| Some(f.body) == b1 || Some(f.body) == b2)
+        {
+            f.modify_solver_contacts(ctx);
+        }
+    }
+}

@@ -17,6 +17,7 @@ pub use rapier3d as rapier;
 #[cfg(all(feature = "f64", not(feature = "f32")))]
 pub use rapier3d_f64 as rapier;
 
+pub mod cell;
 pub mod config;
 pub mod contact_filter;
 pub mod env;
@@ -28,6 +29,7 @@ pub mod sensor;
 pub mod sensor_model;
 pub mod validate;
 pub mod vec;
+pub mod world;
 pub mod wrist;
 
 pub use config::{GeometryConfig, InitConfig, PRESETS, PhysicsConfig, SimConfig};
@@ -36,3 +38,4 @@ pub use error::SimError;
 pub use keys::{Bound, CONFIG_KEYS, ConfigValue, FieldSpec, KeyError, Kind, SCHEMA};
 pub use validate::{MAX_PEGS, MAX_WORK_PER_CALL, SLOW_WORK_PER_STEP, Work};
 pub use vec::{EnvSnapshot, VecSim};
+pub use world::{MAX_CELLS, SharedWorld};

@@ -277,11 +277,17 @@ fn holder_inertia(g: &GeometryConfig) -> f64 {
 
 /// Builds the world with the pegs aligned at `init.initial_depth_mm`, at rest.
 pub fn build(config: &SimConfig) -> (PhysicsWorld, SceneInfo) {
+    let mut world = empty_world(config);
+    let info = build_into(&mut world, config, InteractionGroups::all());
+    (world, info)
+}
+
+/// A world with the config's gravity and integration parameters and nothing in it.
+pub fn empty_world(config: &SimConfig) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
     world.gravity = vector(0.0, 0.0, -config.physics.gravity_m_s2);
     world.integration_parameters = integration_parameters(&config.physics);
-    let info = build_into(&mut world, config, InteractionGroups::all());
-    (world, info)
+    world
 }
 
 /// Inserts one cell (block, peg group, robot flange and their coupling) into `world`, its

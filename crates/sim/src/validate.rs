@@ -3,8 +3,8 @@
 //! budget that keeps every native call bounded.
 
 use crate::config::SimConfig;
-use crate::env::SETTLE_STEPS;
 use crate::keys::SCHEMA;
+use crate::world::SETTLE_STEPS;
 use pead_controller::ConfigError;
 
 impl SimConfig {
@@ -64,6 +64,15 @@ impl SimConfig {
                 f64::INFINITY,
             );
         }
+        // A reset takes one control period of its world (its world-mates step meanwhile).
+        if self.init.approach_s > p.control_period_s {
+            return out_of_range(
+                "init.approach_s",
+                self.init.approach_s,
+                0.0,
+                p.control_period_s,
+            );
+        }
         let fit = g.hole_depth_mm.min(g.peg_length_mm);
         if self.init.initial_depth_mm >= fit {
             return out_of_range(
@@ -88,11 +97,12 @@ impl SimConfig {
     pub fn work(&self) -> Work {
         let p = &self.physics;
         let per_step = (p.solver_iterations * p.pgs_iterations) as f64;
-        let approach = (self.init.approach_s / p.dt_s).round().max(1.0);
+        let period = (p.control_period_s / p.dt_s).round() * per_step;
         Work {
             build: SETTLE_STEPS as f64 * per_step,
-            reset: approach * per_step,
-            control_step: (p.control_period_s / p.dt_s).round() * per_step,
+            // The approach and the hold to the end of the control period.
+            reset: period,
+            control_step: period,
         }
     }
 }
@@ -115,7 +125,8 @@ pub const SLOW_WORK_PER_STEP: f64 = 3e4;
 pub struct Work {
     /// Building and settling the world.
     pub build: f64,
-    /// One reset (the approach to the start pose).
+    /// One reset (the approach to the start pose and the hold to the end of the control
+    /// period: a control step's work).
     pub reset: f64,
     /// One control step.
     pub control_step: f64,
@@ -132,11 +143,7 @@ impl Work {
             })
         };
         let step = "physics.control_period_s / physics.dt_s x physics.solver_iterations x physics.pgs_iterations";
-        let reset =
-            "init.approach_s / physics.dt_s x physics.solver_iterations x physics.pgs_iterations";
-        match over("a control step", step, self.control_step)
-            .or_else(|| over("a reset", reset, self.reset))
-        {
+        match over("a control step or reset", step, self.control_step) {
             Some(e) => Err(e),
             None => Ok(()),
         }
@@ -173,15 +180,16 @@ mod tests {
             e.contains("a control step") && e.contains("physics.dt_s"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_reset_longer_than_a_control_period_is_rejected_by_name() {
         let mut c = SimConfig::paper();
         c.init.approach_s = 10.0;
-        c.physics.dt_s = 1e-5;
-        c.physics.control_period_s = 1e-4;
         let e = c.validate().unwrap_err().to_string();
-        assert!(
-            e.contains("a reset") && e.contains("init.approach_s"),
-            "{e}"
-        );
+        assert!(e.contains("init.approach_s"), "{e}");
+        c.init.approach_s = c.physics.control_period_s;
+        c.validate().unwrap();
     }
 
     #[test]

@@ -1,8 +1,11 @@
-//! `VecSim`: N independent worlds stepped on a rayon pool. Each world only ever touches its own
-//! state, so results are bitwise identical whatever the thread count.
+//! `VecSim`: N independent environments, cells of shared worlds of up to `MAX_CELLS`
+//! (`world::SharedWorld`), the worlds stepped on a rayon pool. A cell's numbers do not depend on
+//! its world-mates (`world.rs`), so results are bitwise identical whatever the thread count and
+//! however the envs are grouped, and equal to an `AssemblyEnv`'s for the same seed and actions.
 //!
 //! Autoreset follows gymnasium's NEXT_STEP mode: the step after an env's episode ends resets it
-//! (its action is ignored) and returns the new first observation with `info.autoreset` set.
+//! (its action is ignored) and returns the new first observation with `info.autoreset` set; the
+//! reset takes that control period, while the env's world-mates step.
 //! The seed of env i's k-th automatic reset is derived from the seed it was last reset with
 //! and k, so a batch replays exactly from `reset(seeds)`.
 //!
@@ -11,10 +14,12 @@
 //! episode from its seed: a killed training run resumes bit-identically without serialising
 //! the physics world (the world is a pure function of the episode seed and its actions).
 
+use crate::cell::{Cell, Order, sampled_error};
 use crate::config::SimConfig;
-use crate::env::{AssemblyEnv, Observation, StepResult};
+use crate::env::{Contact, Observation, StepResult};
 use crate::error::SimError;
 use crate::rng::SplitMix64;
+use crate::world::{MAX_CELLS, SharedWorld};
 use pead_controller::{ConfigError, Vec6};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -37,33 +42,37 @@ pub fn max_threads() -> usize {
 
 /// A batch of environments sharing one configuration.
 pub struct VecSim {
-    envs: Vec<AssemblyEnv>,
+    /// Env i is cell `i % per_world` of world `i / per_world`.
+    worlds: Vec<SharedWorld>,
+    per_world: usize,
+    num_envs: usize,
     autoreset: Vec<AutoresetState>,
     /// Actions of each env's current episode; `None` after `reset_with_errors` (no seed).
     history: Vec<Option<Vec<Vec6>>>,
-    /// Wall time of each env's last step, s: the scheduling order of the next one.
+    /// Wall time of each world's last control period, s: the scheduling order of the next one.
     step_cost_s: Vec<f64>,
-    /// When each env's last step ran, and on which worker (diagnostics of the pool's idle time).
+    /// When each world's last period ran, and on which worker (diagnostics of the pool's idle
+    /// time).
     step_span: Vec<StepSpan>,
     /// Whether any reset (or restore) has happened: stepping before one is an error.
     started: bool,
     pool: rayon::ThreadPool,
-    /// Set from outside (a signal handler's poll) to stop a long call between envs; every
-    /// env-level unit of work is bounded by the config's work budget, so a call stops within
+    /// Set from outside (a signal handler's poll) to stop a long call between worlds; every
+    /// world-level unit of work is bounded by the config's work budget, so a call stops within
     /// one unit per thread.
     interrupt: Arc<AtomicBool>,
 }
 
-/// When one env's step ran within its batch call: seconds from the call's start, and the pool
-/// worker that ran it. The gaps between a worker's spans, before its first and after its last are
+/// When one world's control period ran within its batch call: seconds from the call's start, and
+/// the pool worker that ran it. The gaps between a worker's spans, before its first and after its last are
 /// the time that worker idled in the call (`throughput --vec-only` sums them).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepSpan {
-    /// Index of the pool worker that stepped the env.
+    /// Index of the pool worker that stepped the world.
     pub worker: usize,
-    /// Start of the env's step, s after the call began.
+    /// Start of the world's period, s after the call began.
     pub start_s: f64,
-    /// End of the env's step, s after the call began.
+    /// End of the world's period, s after the call began.
     pub end_s: f64,
 }
 
@@ -134,24 +143,31 @@ impl VecSim {
             .build()
             .map_err(|e| SimError::ThreadPool(e.to_string()))?;
         config.validate()?;
+        // Full worlds fill the solver's lanes; but never fewer worlds than threads, or a thread
+        // idles. Which envs share a world never changes their numbers.
+        let per_world = MAX_CELLS.min(num_envs.div_ceil(pool.current_num_threads()));
+        let sizes: Vec<usize> = (0..num_envs.div_ceil(per_world))
+            .map(|w| per_world.min(num_envs - w * per_world))
+            .collect();
         let stop = &*interrupt;
-        let envs = pool.install(|| {
-            (0..num_envs)
-                .into_par_iter()
-                .map(|_| {
+        let worlds = pool.install(|| {
+            sizes
+                .par_iter()
+                .map(|&n| {
                     check(stop)?;
-                    AssemblyEnv::new(config.clone())
+                    SharedWorld::new(config.clone(), n)
                 })
                 .collect::<Result<Vec<_>, _>>()
         })?;
-        let n = envs.len();
         Ok(Self {
-            autoreset: vec![AutoresetState::default(); n],
-            history: vec![Some(Vec::new()); n],
-            step_cost_s: vec![0.0; n],
-            step_span: vec![StepSpan::default(); n],
+            autoreset: vec![AutoresetState::default(); num_envs],
+            history: vec![Some(Vec::new()); num_envs],
+            step_cost_s: vec![0.0; worlds.len()],
+            step_span: vec![StepSpan::default(); worlds.len()],
             started: false,
-            envs,
+            worlds,
+            per_world,
+            num_envs,
             pool,
             interrupt,
         })
@@ -164,12 +180,12 @@ impl VecSim {
 
     /// Number of environments.
     pub fn len(&self) -> usize {
-        self.envs.len()
+        self.num_envs
     }
 
     /// Always false: a `VecSim` holds at least one environment.
     pub fn is_empty(&self) -> bool {
-        self.envs.is_empty()
+        self.num_envs == 0
     }
 
     /// Worker threads in the pool.
@@ -177,9 +193,28 @@ impl VecSim {
         self.pool.current_num_threads()
     }
 
+    /// Number of shared worlds the envs are cells of.
+    pub fn worlds(&self) -> usize {
+        self.worlds.len()
+    }
+
+    fn cell(&self, i: usize) -> (&SharedWorld, &Cell) {
+        let w = &self.worlds[i / self.per_world];
+        (w, &w.cells()[i % self.per_world])
+    }
+
     /// Resets env i with `seeds[i]`.
     pub fn reset(&mut self, seeds: &[u64]) -> Result<Vec<Observation>, SimError> {
         self.check_len("seeds", seeds.len())?;
+        let config = self.worlds[0].config();
+        let orders: Vec<Order> = seeds
+            .iter()
+            .map(|&seed| Order::Reset {
+                error: sampled_error(config, seed),
+                seed,
+            })
+            .collect();
+        let obs = self.observations(&orders)?;
         for (a, &seed) in self.autoreset.iter_mut().zip(seeds) {
             *a = AutoresetState {
                 seed,
@@ -188,13 +223,7 @@ impl VecSim {
         }
         self.history.iter_mut().for_each(|h| *h = Some(Vec::new()));
         self.started = true;
-        let (envs, stop) = (&mut self.envs, &*self.interrupt);
-        self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(seeds)
-                .map(|(e, &s)| check(stop).map(|()| e.reset(s)))
-                .collect()
-        })
+        Ok(obs)
     }
 
     /// Resets env i with the given commanded-pose error `errors[i]` (mm, rad) instead of a
@@ -210,27 +239,26 @@ impl VecSim {
             let source = Box::new(SimError::NonFiniteAction { index, value });
             return Err(SimError::InEnv { env, source });
         }
+        let orders: Vec<Order> = errors
+            .iter()
+            .map(|&error| Order::Reset { error, seed: 0 })
+            .collect();
+        let obs = self.observations(&orders)?;
         self.history.iter_mut().for_each(|h| *h = None);
         self.autoreset.iter_mut().for_each(|a| a.pending = false);
         self.started = true;
-        let (envs, stop) = (&mut self.envs, &*self.interrupt);
-        self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(errors)
-                .map(|(e, err)| check(stop).map(|()| e.reset_with_error(err)))
-                .collect()
-        })
+        Ok(obs)
     }
 
-    /// Resets only env `i` (the batch still needs one full `reset` before stepping).
-    pub fn reset_one(&mut self, i: usize, seed: u64) -> Result<Observation, SimError> {
-        self.check_index(i)?;
-        self.autoreset[i] = AutoresetState {
-            seed,
-            ..AutoresetState::default()
-        };
-        self.history[i] = Some(Vec::new());
-        Ok(self.envs[i].reset(seed))
+    /// Runs reset `orders` and returns the first observations.
+    fn observations(&mut self, orders: &[Order]) -> Result<Vec<Observation>, SimError> {
+        let results = self.period(orders)?;
+        Self::name_failures(
+            results
+                .into_iter()
+                .map(|r| r.unwrap_or(Err(SimError::NotReset)).map(|r| r.obs))
+                .collect(),
+        )
     }
 
     /// Steps every env, resetting instead those whose episode ended on the previous call
@@ -249,17 +277,67 @@ impl VecSim {
             return Err(SimError::NotReset);
         }
         self.check_len("actions", actions.len())?;
-        // Longest predicted first (the last step's wall time), each worker taking the next env
-        // as it frees up: the batch waits at most for one short step at its tail, where a
-        // static split waits for whole envs (a wedged env costs 3x a free one). Which thread
-        // steps an env never changes its result.
+        let resets: Vec<bool> = (0..self.num_envs)
+            .map(|i| autoreset && (self.autoreset[i].pending || self.cell(i).1.is_done()))
+            .collect();
+        // Refused actions fail the call before anything moves.
+        for (i, (a, &r)) in actions.iter().zip(&resets).enumerate() {
+            if !r {
+                self.cell(i)
+                    .1
+                    .check(&Order::Act(*a))
+                    .map_err(|e| SimError::InEnv {
+                        env: i,
+                        source: Box::new(e),
+                    })?;
+            }
+        }
+        let config = self.worlds[0].config().clone();
+        let orders: Vec<Order> = (0..self.num_envs)
+            .map(|i| {
+                if resets[i] {
+                    let seed = self.autoreset[i].next_seed();
+                    Order::Reset {
+                        error: sampled_error(&config, seed),
+                        seed,
+                    }
+                } else {
+                    Order::Act(actions[i])
+                }
+            })
+            .collect();
+        let results = self.period(&orders)?;
+        let mut out = Vec::with_capacity(self.num_envs);
+        for (i, r) in results.into_iter().enumerate() {
+            let r = r.unwrap_or(Err(SimError::EpisodeOver));
+            if resets[i] {
+                self.autoreset[i].pending = false;
+                self.history[i] = Some(Vec::new());
+            } else if let Ok(r) = &r {
+                self.autoreset[i].pending = r.terminated || r.truncated;
+                // The record `restore` replays (none after `reset_with_errors`).
+                if let Some(h) = &mut self.history[i] {
+                    h.push(actions[i]);
+                }
+            }
+            out.push(r);
+        }
+        Self::name_failures(out)
+    }
+
+    /// One control period of every world, each cell carrying out `orders[env]`: longest
+    /// predicted world first (the last period's wall time), each worker taking the next world
+    /// as it frees up, so the batch waits at most for one short world at its tail. Which thread
+    /// steps a world never changes its result.
+    fn period(
+        &mut self,
+        orders: &[Order],
+    ) -> Result<Vec<Option<Result<StepResult, SimError>>>, SimError> {
         let costs = &self.step_cost_s;
         let mut queue: Vec<_> = self
-            .envs
+            .worlds
             .iter_mut()
-            .zip(&mut self.autoreset)
-            .zip(&mut self.history)
-            .zip(actions)
+            .zip(orders.chunks(self.per_world))
             .enumerate()
             .collect();
         queue.sort_by(|(a, _), (b, _)| costs[*b].total_cmp(&costs[*a]));
@@ -273,11 +351,11 @@ impl VecSim {
                     return done;
                 }
                 let next = queue.lock().unwrap_or_else(|p| p.into_inner()).next();
-                let Some((i, (((e, st), h), a))) = next else {
+                let Some((w, (world, orders))) = next else {
                     return done;
                 };
                 let t = Instant::now();
-                let r = Self::step_one(e, st, h, a, autoreset);
+                let r = world.control_step(orders);
                 let cost_s = t.elapsed().as_secs_f64();
                 let start_s = (t - call).as_secs_f64();
                 let span = StepSpan {
@@ -285,43 +363,20 @@ impl VecSim {
                     start_s,
                     end_s: start_s + cost_s,
                 };
-                done.push((i, r, cost_s, span));
+                done.push((w, r, cost_s, span));
             }
         });
         drop(queue);
         check(stop)?;
         let mut done: Vec<_> = per_worker.into_iter().flatten().collect();
-        done.sort_by_key(|(i, ..)| *i);
-        let results = done
-            .into_iter()
-            .map(|(i, r, cost, span)| {
-                self.step_cost_s[i] = cost;
-                self.step_span[i] = span;
-                r
-            })
-            .collect();
-        Self::name_failures(results)
-    }
-
-    fn step_one(
-        e: &mut AssemblyEnv,
-        st: &mut AutoresetState,
-        h: &mut Option<Vec<Vec6>>,
-        a: &Vec6,
-        autoreset: bool,
-    ) -> Result<StepResult, SimError> {
-        if autoreset && (st.pending || e.is_done()) {
-            st.pending = false;
-            *h = Some(Vec::new());
-            return Ok(e.autoreset(st.next_seed()));
+        done.sort_by_key(|(w, ..)| *w);
+        let mut results = Vec::with_capacity(self.num_envs);
+        for (w, r, cost, span) in done {
+            self.step_cost_s[w] = cost;
+            self.step_span[w] = span;
+            results.extend(r);
         }
-        let r = e.step(a)?;
-        st.pending = r.terminated || r.truncated;
-        // The record `restore` replays (none after `reset_with_errors`).
-        if let Some(h) = h {
-            h.push(*a);
-        }
-        Ok(r)
+        Ok(results)
     }
 
     /// The state `restore` needs: per env, its autoreset bookkeeping and the actions of its
@@ -349,17 +404,73 @@ impl VecSim {
     /// Rebuilds every env from `snapshot()` output by replaying its current episode from the
     /// episode's seed; returns the current observations. Afterwards stepping continues exactly
     /// as it would have from the moment of the snapshot, bit for bit.
+    ///
+    /// The envs replay in lockstep: an env with fewer recorded actions holds until its reset
+    /// is due, so that all end together (a reset leaves no history, so the hold is forgotten).
     pub fn restore(&mut self, snapshots: &[EnvSnapshot]) -> Result<Vec<Observation>, SimError> {
         self.check_len("snapshots", snapshots.len())?;
-        let (envs, stop) = (&mut self.envs, &*self.interrupt);
-        let results: Vec<Result<Observation, SimError>> = self.pool.install(|| {
-            envs.par_iter_mut()
-                .zip(snapshots)
-                .map(|(e, s)| Self::replay(e, s, stop))
-                .collect()
-        });
-        check(stop)?;
-        let obs = Self::name_failures(results)?;
+        let config = self.worlds[0].config().clone();
+        let longest = snapshots.iter().map(|s| s.actions.len()).max().unwrap_or(0);
+        let mut obs = vec![[0.0; 12]; self.num_envs];
+        for t in 0..=longest {
+            let orders: Vec<Order> = snapshots
+                .iter()
+                .map(|s| {
+                    let start = longest - s.actions.len();
+                    if t < start {
+                        Order::Hold
+                    } else if t == start {
+                        let seed = AutoresetState {
+                            seed: s.seed,
+                            episodes: s.episodes,
+                            pending: false,
+                        }
+                        .episode_seed();
+                        Order::Reset {
+                            error: sampled_error(&config, seed),
+                            seed,
+                        }
+                    } else {
+                        Order::Act(s.actions[t - start - 1])
+                    }
+                })
+                .collect();
+            // An episode that ends before its record does: another config or build.
+            for (i, (o, s)) in orders.iter().zip(snapshots).enumerate() {
+                if matches!(o, Order::Act(_)) && self.cell(i).1.is_done() {
+                    let step = t - (longest - s.actions.len()) - 1;
+                    return Err(SimError::InEnv {
+                        env: i,
+                        source: Box::new(SimError::ReplayMismatch {
+                            step,
+                            recorded: s.actions.len(),
+                        }),
+                    });
+                }
+            }
+            let results = self.period(&orders)?;
+            for (i, r) in results.into_iter().enumerate() {
+                if let Some(r) = r {
+                    obs[i] = r
+                        .map_err(|e| SimError::InEnv {
+                            env: i,
+                            source: Box::new(e),
+                        })?
+                        .obs;
+                }
+            }
+        }
+        for (i, s) in snapshots.iter().enumerate() {
+            if self.cell(i).1.is_done() != s.pending {
+                return Err(SimError::InEnv {
+                    env: i,
+                    source: Box::new(SimError::ReplayMismatch {
+                        step: s.actions.len(),
+                        recorded: s.actions.len(),
+                    }),
+                });
+            }
+        }
         self.started = true;
         for ((st, h), s) in self
             .autoreset
@@ -377,35 +488,6 @@ impl VecSim {
         Ok(obs)
     }
 
-    fn replay(
-        e: &mut AssemblyEnv,
-        s: &EnvSnapshot,
-        stop: &AtomicBool,
-    ) -> Result<Observation, SimError> {
-        let seed = AutoresetState {
-            seed: s.seed,
-            episodes: s.episodes,
-            pending: false,
-        }
-        .episode_seed();
-        let mut obs = e.reset(seed);
-        let mismatch = |step| SimError::ReplayMismatch {
-            step,
-            recorded: s.actions.len(),
-        };
-        for (k, a) in s.actions.iter().enumerate() {
-            check(stop)?;
-            if e.is_done() {
-                return Err(mismatch(k));
-            }
-            obs = e.step(a)?.obs;
-        }
-        if e.is_done() != s.pending {
-            return Err(mismatch(s.actions.len()));
-        }
-        Ok(obs)
-    }
-
     fn name_failures<T>(results: Vec<Result<T, SimError>>) -> Result<Vec<T>, SimError> {
         results
             .into_iter()
@@ -419,42 +501,65 @@ impl VecSim {
             .collect()
     }
 
-    /// Wall time of each env's last step (or autoreset), s: the costs that order the next
-    /// step's queue. Their sum over a step against the step's wall time × threads is the pool's
-    /// utilisation (`throughput --vec-only` prints it).
+    /// Wall time of each world's last control period (its cells' steps or resets), s: the
+    /// costs that order the next period's queue. Their sum over a step against the step's wall
+    /// time × threads is the pool's utilisation (`throughput --vec-only` prints it).
     pub fn last_step_costs_s(&self) -> &[f64] {
         &self.step_cost_s
     }
 
-    /// When and on which worker each env's last step (or autoreset) ran.
+    /// When and on which worker each world's last control period ran.
     pub fn last_step_spans(&self) -> &[StepSpan] {
         &self.step_span
     }
 
-    /// The environments (read-only).
-    pub fn envs(&self) -> &[AssemblyEnv] {
-        &self.envs
+    /// The configuration every env was built with.
+    pub fn config(&self) -> &SimConfig {
+        self.worlds[0].config()
+    }
+
+    /// Each env's actual peg-group pose in the hole frame: x, y, z mm, rotation vector rad.
+    pub fn peg_poses(&self) -> Vec<Vec6> {
+        (0..self.num_envs)
+            .map(|i| {
+                let (w, c) = self.cell(i);
+                c.peg_pose(w.world())
+            })
+            .collect()
+    }
+
+    /// Env i's peg/block contact points after the last physics step (`AssemblyEnv::contacts`).
+    pub fn contacts(&self, i: usize) -> Result<Vec<Contact>, SimError> {
+        self.check_index(i)?;
+        let (w, c) = self.cell(i);
+        Ok(c.contacts(w.world()))
+    }
+
+    /// The commanded-pose error env i's current episode started with.
+    pub fn initial_error(&self, i: usize) -> Result<Vec6, SimError> {
+        self.check_index(i)?;
+        Ok(self.cell(i).1.initial_error())
     }
 
     fn check_len(&self, what: &'static str, got: usize) -> Result<(), SimError> {
-        if got == self.envs.len() {
+        if got == self.num_envs {
             Ok(())
         } else {
             Err(SimError::Shape {
                 what,
-                expected: self.envs.len(),
+                expected: self.num_envs,
                 got,
             })
         }
     }
 
     fn check_index(&self, i: usize) -> Result<(), SimError> {
-        if i < self.envs.len() {
+        if i < self.num_envs {
             Ok(())
         } else {
             Err(SimError::Shape {
                 what: "env index",
-                expected: self.envs.len(),
+                expected: self.num_envs,
                 got: i,
             })
         }

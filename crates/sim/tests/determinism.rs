@@ -1,16 +1,21 @@
 //! Same seed and actions give bitwise-equal trajectories: fresh env vs reused env, and a
 //! `VecSim` on 1 vs 2 threads, on the `paper` plant with its noisy, filtered, delayed sensor.
 
-use pead_sim::{AssemblyEnv, SimConfig, VecSim};
+use pead_sim::{AssemblyEnv, MAX_CELLS, SimConfig, VecSim};
 
 fn actions(step: u32, env: usize) -> [f64; 6] {
     std::array::from_fn(|i| (((step as usize * 7 + env * 3 + i) % 17) as f64 / 8.0 - 1.0) * 0.8)
 }
 
 fn trajectory(e: &mut AssemblyEnv, seed: u64) -> Vec<u64> {
+    env_trajectory(e, seed, 0)
+}
+
+/// Observation and reward bits of one episode (at most 30 steps) under env `env`'s actions.
+fn env_trajectory(e: &mut AssemblyEnv, seed: u64, env: usize) -> Vec<u64> {
     let mut bits: Vec<u64> = e.reset(seed).iter().map(|v| v.to_bits()).collect();
     for t in 0..30 {
-        let r = e.step(&actions(t, 0)).expect("finite");
+        let r = e.step(&actions(t, env)).expect("finite");
         bits.extend(r.obs.iter().map(|v| v.to_bits()));
         bits.push(r.reward.to_bits());
         if r.terminated || r.truncated {
@@ -33,6 +38,43 @@ fn fresh_and_reused_envs_give_bitwise_equal_trajectories() {
         trajectory(&mut reused, 43),
         "different seeds must differ"
     );
+}
+
+/// Every cell of a shared world is bit for bit the same env alone: the solver colours a body's
+/// pairs by collider index, and a reset leaves no history (docs/physics.md, "Several cells in one
+/// world").
+#[test]
+fn an_env_in_a_shared_world_is_bitwise_the_same_env_alone() {
+    // A full world and a one-cell world.
+    let n = MAX_CELLS + 1;
+    let mut sim = VecSim::new(SimConfig::paper(), n, 1).unwrap();
+    assert_eq!(sim.worlds(), 2, "worlds of {MAX_CELLS} and 1 cells");
+    let seeds: Vec<u64> = (200..200 + n as u64).collect();
+    let mut batch: Vec<Vec<u64>> = sim
+        .reset(&seeds)
+        .unwrap()
+        .iter()
+        .map(|o| o.iter().map(|v| v.to_bits()).collect())
+        .collect();
+    let mut live = vec![true; n];
+    for t in 0..30 {
+        let acts: Vec<[f64; 6]> = (0..n).map(|i| actions(t, i)).collect();
+        for (i, r) in sim.step_autoreset(&acts).unwrap().iter().enumerate() {
+            if !live[i] {
+                continue;
+            }
+            batch[i].extend(r.obs.iter().map(|v| v.to_bits()));
+            batch[i].push(r.reward.to_bits());
+            live[i] = !(r.terminated || r.truncated);
+        }
+    }
+    for i in [0, 1, n - 2, n - 1] {
+        let seed = seeds[i];
+        let mut alone = AssemblyEnv::new(SimConfig::paper()).unwrap();
+        // A reused env too: its earlier episode leaves nothing behind.
+        env_trajectory(&mut alone, seed + 1000, i);
+        assert_eq!(batch[i], env_trajectory(&mut alone, seed, i), "env {i}");
+    }
 }
 
 fn batch(threads: usize) -> Vec<u64> {
