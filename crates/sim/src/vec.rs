@@ -292,13 +292,13 @@ impl VecSim {
                     })?;
             }
         }
-        let config = self.worlds[0].config().clone();
+        let (config, autoreset) = (self.worlds[0].config(), &mut self.autoreset);
         let orders: Vec<Order> = (0..self.num_envs)
             .map(|i| {
                 if resets[i] {
-                    let seed = self.autoreset[i].next_seed();
+                    let seed = autoreset[i].next_seed();
                     Order::Reset {
-                        error: sampled_error(&config, seed),
+                        error: sampled_error(config, seed),
                         seed,
                     }
                 } else {
