@@ -3,7 +3,7 @@
 import numpy as np
 
 from pead import PeadConfig
-from pead.rollout import episode, rollout
+from pead.rollout import episode, physics_digest, rollout
 
 
 
@@ -31,3 +31,11 @@ def test_an_episode_from_a_fixed_error_is_reproducible_and_carries_poses_and_con
     assert all(s.pose is not None and s.pose.shape == (1, 6) for s in a)
     assert all(s.contacts is not None and set(s.contacts[0]) >= {"point_mm", "impulse_n_s"} for s in a)
     assert b[0].contacts is None
+
+
+def test_the_physics_digest_is_stable_and_changes_with_the_physics():
+    paper = PeadConfig.preset("paper")
+    a = physics_digest(paper)
+    assert len(a) == 16 and physics_digest(PeadConfig.preset("paper")) == a
+    assert physics_digest(PeadConfig.from_dict({"physics.friction": 0.31}, paper)) != a
+    assert physics_digest(PeadConfig.preset("hard")) != a

@@ -1,10 +1,15 @@
 """Episodes under a policy, the one owner of "run a policy": ``rollout`` steps one episode per
 env through the public ``AssemblyVecEnv`` (so its checks and its penetration warning apply) and
 yields every control sample as a ``Step``. Evaluation's statistics, the corner episodes, Fig. 7
-and the recorders in ``pead.viz`` all consume it."""
+and the recorders in ``pead.viz`` all consume it. ``physics_digest`` fingerprints the simulator
+by one such episode, so a run records the physics it was made with."""
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
+import warnings
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Sequence
 
@@ -84,3 +89,25 @@ def episode(policy: Policy, config: PeadConfig, *, error: np.ndarray | None = No
                   errors=None if error is None else np.asarray(error, np.float64)[None], poses=True,
                   contacts=contacts)
     return [s for s in run if s.step == 0 or s.live[0]]
+
+
+def physics_digest(config: PeadConfig) -> str:
+    """16 hex digits that change when the simulator's numbers for ``config`` do: a hash of the
+    resolved config and of one zero-action episode from seed 0 (every observation and reward,
+    bit for bit). A build that changes the physics changes it, whatever its version says, so a
+    run's record (``RunSettings.physics``) tells which physics made it. Cached per config."""
+    return _digest(json.dumps(config.to_dict(), sort_keys=True))
+
+
+@functools.lru_cache(maxsize=32)
+def _digest(config_json: str) -> str:
+    h = hashlib.sha256(config_json.encode())
+    def zero(obs: np.ndarray) -> np.ndarray:
+        return np.zeros((len(obs), 6), np.float32)
+
+    with warnings.catch_warnings():  # the penetration warning is the run's to give, not the probe's
+        warnings.simplefilter("ignore")
+        for s in episode(zero, PeadConfig.from_dict(json.loads(config_json)), seed=0):
+            h.update(np.ascontiguousarray(s.obs, np.float32).tobytes())
+            h.update(np.ascontiguousarray(s.reward, np.float64).tobytes())
+    return h.hexdigest()[:16]

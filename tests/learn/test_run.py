@@ -26,6 +26,11 @@ def test_resume_refuses_changed_settings(tmp_path):
     train(tiny(tmp_path), FAST)
     with pytest.raises(ConfigError, match="train.seed 0 → 1"):
         train(tiny(tmp_path, seed=1), FAST, resume=True)
+    # A run continues only on the physics it started on.
+    config = next(tmp_path.rglob("config.json"))
+    config.write_text(config.read_text().replace('"physics": "', '"physics": "0'))
+    with pytest.raises(ConfigError, match="physics"):
+        train(tiny(tmp_path), FAST, resume=True)
 
 
 def test_device_cuda_without_a_gpu_is_a_clear_error():

@@ -1,6 +1,7 @@
 """RunDir: the one reader of a run directory, its name scheme and its final reward."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -22,6 +23,13 @@ def test_settings_round_trip_and_old_files_get_the_default_profile(tmp_path):
     # Between the two: the profile at the top only.
     (tmp_path / RunDir.CONFIG).write_text(json.dumps({**old, "profile": "tuned"}))
     assert rd.settings().profile == "tuned"
+
+
+def test_a_run_is_the_same_run_only_on_the_same_recorded_physics():
+    s = RunSettings("ppo", TrainConfig(mode="3d", seed=2), {"clip": 0.1}, physics="0123456789abcdef")
+    assert s.same_run(s) and not s.same_run(replace(s, physics="fedcba9876543210"))
+    unknown = replace(s, physics="")  # a run from before the physics was recorded
+    assert not unknown.same_run(unknown) and RunSettings.from_json(unknown.to_json()) == unknown
 
 
 def test_blank_progress_cells_read_as_nan(tmp_path):

@@ -109,6 +109,11 @@ def test_a_local_sweep_runs_skips_finished_runs_and_resumes_an_interrupted_one(t
     rd.write_settings(replace(made, algo_config={**made.algo_config, "actor_lr": 0.5}))
     with pytest.raises(ConfigError, match=f"other settings .* e.g. {done.name}"):
         _run_tiny(tmp_path, "local", workers=1)
+    # So is one made on other physics, or on physics it did not record.
+    for physics in ("0" * 16, ""):
+        rd.write_settings(replace(made, physics=physics))
+        with pytest.raises(ConfigError, match=f"physics.* e.g. {done.name}"):
+            _run_tiny(tmp_path, "local", workers=1)
     rd.write_settings(made)
     out = report(tmp_path / "sweep")
     md = (out / "report.md").read_text()
@@ -155,6 +160,10 @@ def test_an_archive_holds_finished_runs_compactly_restores_them_as_finished_and_
     runs = load_spec(spec(tmp_path, TINY.format(algos='["ars"]')))[1]
     assert archive(arch, tmp_path / "other", runs) == 3
     assert not (tmp_path / "other" / "runs" / results[1]["name"]).exists()
+    # Nor one made on other physics.
+    stale.write_settings(replace(old, physics="0" * 16))
+    assert archive(arch, tmp_path / "third", runs) == 3
+    assert not (tmp_path / "third" / "runs" / results[1]["name"]).exists()
     # Archiving anew replaces a copy made with other settings.
     assert archive(src, arch) == 1 and RunDir(arch / "runs" / results[1]["name"]).settings().same_run(old)
 

@@ -18,6 +18,7 @@ from pead.learn.logs import ProgressLog, plot_rewards
 from pead.learn.rundir import EXECUTION_KEYS, RunDir, RunSettings, non_default
 from pead.learn.settings import RunSeeds, TrainConfig, run_seeds
 from pead.learn.stages import PlateauRule, StagePlan
+from pead.rollout import physics_digest
 
 
 def resolve_device(name: str) -> str:
@@ -145,8 +146,8 @@ def open_run(tc: TrainConfig, algo: str, algo_cfg: Any, resume: bool) -> RunStar
     torch.set_num_threads(max(1, tc.torch_threads))
     device = resolve_device(tc.device)
     rundir = RunDir.of(algo, tc, non_default(algo_cfg))
-    run = Run(rundir, RunSettings(algo, replace(tc, out=str(rundir.path)), asdict(algo_cfg)), tc.checkpoint_every,
-              resume)
+    settings = RunSettings(algo, replace(tc, out=str(rundir.path)), asdict(algo_cfg), physics_digest(tc.env_config()))
+    run = Run(rundir, settings, tc.checkpoint_every, resume)
     seeds = run_seeds(tc.seed, tc.num_envs)
     k = int(run.state["stage"]) if run.state else 0
     env = AssemblyVecEnv(num_envs=tc.num_envs, config=tc.env_config(), threads=tc.threads,

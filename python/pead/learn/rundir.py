@@ -72,6 +72,9 @@ class RunSettings:
     algo_config: dict[str, Any]
     """Every field of the algorithm's hyperparameter dataclass (``pead.agents.ALGOS[algo].config``
     turns it back into one)."""
+    physics: str = ""
+    """``pead.rollout.physics_digest`` of the run's env config when it started ("" in runs
+    from before it was recorded): a run is only the same run on the same physics."""
 
     @property
     def profile(self) -> str:
@@ -80,15 +83,17 @@ class RunSettings:
 
     def same_run(self, other: RunSettings) -> bool:
         """Whether both would train the same run: equal but for execution settings
-        (``EXECUTION_KEYS``), hyperparameters compared as config.json holds them."""
+        (``EXECUTION_KEYS``), hyperparameters compared as config.json holds them, on the same
+        physics (a run that recorded none matches none)."""
         def key(s: RunSettings) -> Any:
             train = {k: v for k, v in asdict(s.train).items() if k not in EXECUTION_KEYS}
             return s.algo, train, json.loads(json.dumps(s.algo_config))  # tuples read back as lists
-        return key(self) == key(other)
+        return key(self) == key(other) and self.physics == other.physics != ""
 
     def to_json(self) -> dict[str, Any]:
-        """config.json's form: {"algo", "profile", "train", ALGO: hyperparameters}."""
-        return {"algo": self.algo, "profile": self.profile, "train": asdict(self.train), self.algo: self.algo_config}
+        """config.json's form: {"algo", "profile", "physics", "train", ALGO: hyperparameters}."""
+        return {"algo": self.algo, "profile": self.profile, "physics": self.physics, "train": asdict(self.train),
+                self.algo: self.algo_config}
 
     @classmethod
     def parse(cls, text: str, where: str = "config.json") -> RunSettings:
@@ -105,7 +110,7 @@ class RunSettings:
             algo = str(d.get("algo", "ddpg"))
             # Files from before TrainConfig carried the profile kept it at the top only.
             train = {"profile": str(d.get("profile", "paper")), **d["train"]}
-            return cls(algo, TrainConfig(**train), dict(d.get(algo, {})))
+            return cls(algo, TrainConfig(**train), dict(d.get(algo, {})), str(d.get("physics", "")))
         except (AttributeError, KeyError, TypeError, ValueError) as e:
             raise ConfigError(f"{where}: not a pead run config ({type(e).__name__}: {e})") from None
 

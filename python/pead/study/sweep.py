@@ -52,6 +52,7 @@ from pead.config import flatten
 from pead.errors import ConfigError
 from pead.learn.rundir import RunDir, RunSettings, RunSummary, final_reward, non_default, run_name
 from pead.learn.settings import TrainConfig, held_out_seed
+from pead.rollout import physics_digest
 from pead.study.evaluation import compare
 from pead.study.storage import Storage, synced_run
 
@@ -99,8 +100,10 @@ class RunSpec:
     def made(self, settings: RunSettings) -> bool:
         """Whether a run directory's settings are this run's as pead resolves it today
         (``RunSettings.same_run``): a run made under older defaults or another profile keeps
-        its name but fails this."""
-        return settings.same_run(RunSettings(self.algo, TrainConfig(**self.train), asdict(self.algo_config())))
+        its name but fails this, and so does one made on other physics (``physics_digest``)."""
+        train = TrainConfig(**self.train)
+        today = RunSettings(self.algo, train, asdict(self.algo_config()), physics_digest(train.env_config()))
+        return settings.same_run(today)
 
 
 def _check_value(key: str, value: Any, default: Any, where: str) -> Any:
@@ -306,7 +309,7 @@ def sweep(spec_path: str | Path, sweep_dir: str | Path, engine: str = "local", w
     stale = [r.name for r in runs if r.name not in waiting and not r.made(store.run_settings(r.name))]
     if stale:
         raise ConfigError(f"invalid sweep: {len(stale)} finished run(s) in {store} were made with other settings "
-                          f"than the spec asks for today (older defaults or profile?), e.g. {stale[0]}: remove them "
+                          f"than the spec asks for today (older defaults, profile or physics?), e.g. {stale[0]}: remove them "
                           "or sweep into another directory")
     threads = max(int(r.train.get("threads", TRAIN_FIELDS["threads"].default)) for r in runs)
     workers = workers or max(1, (os.cpu_count() or 1) // threads)
