@@ -153,6 +153,12 @@ def test_an_archive_holds_finished_runs_compactly_restores_them_as_finished_and_
         assert a[k].test == b[k].test
         assert a[k].metrics["final_reward"][0] == pytest.approx(b[k].metrics["final_reward"][0], abs=1e-4)
     assert (report(fresh) / "report.md").read_text().count("| ars |") >= 2
+    # A group's runs from two simulators would make one statistic of two: refused.
+    pair = next(g for g in aggregate(fresh).values() if len(g.runs) > 1).runs
+    odd = RunDir(fresh / "runs" / pair[0].name)
+    odd.write_settings(replace(odd.settings(), physics="0" * 16))
+    with pytest.raises(ConfigError, match=f"{pair[0].name} and {pair[1].name} .* different physics"):
+        aggregate(fresh)
     # A run archived under other hyperparameters keeps its name, and is not restored as this spec's.
     stale = RunDir(arch / "runs" / results[1]["name"])
     old = stale.settings()

@@ -73,11 +73,19 @@ def aggregate(sweep_dir: str | Path, *more: str | Path) -> dict[GroupKey, Group]
     from the first directory that has it)."""
     groups: dict[GroupKey, Group] = {}
     seen: set[str] = set()
+    physics: dict[GroupKey, dict[str, str]] = {}
     for where, s in ((Path(d), s) for d in (sweep_dir, *more) for s in run_summaries(d)):
         if s.name in seen:
             continue
         seen.add(s.name)
-        reward = RunDir(where / "runs" / s.name).progress()["reward"]
+        rd = RunDir(where / "runs" / s.name)
+        made_on = physics.setdefault(group_of(s), {})
+        made_on.setdefault(rd.settings().physics or "unrecorded", s.name)
+        if len(made_on) > 1:  # one statistic over two simulators is no statistic
+            (a, ra), (b, rb) = list(made_on.items())[:2]
+            raise ConfigError(f"{ra} and {rb} differ only in their seed but were made on different physics "
+                              f"({a}, {b}): rerun the older ones, or report them apart")
+        reward = rd.progress()["reward"]
         m = run_metrics(reward)
         m.update(opt_ext_time_s=s.opt_time_s + s.extension_time_s, wall_time_s=s.wall_time_s,
                  extension_time_s=s.extension_time_s)
