@@ -197,6 +197,11 @@ class RunDir:
         """config.json: the one place it is parsed."""
         return RunSettings.from_json(self._json(self.CONFIG), str(self.file(self.CONFIG)))
 
+    def physics(self) -> str:
+        """The physics the run recorded (``RunSettings.physics``), "" if it recorded none or has
+        no config.json (a report's synthetic or mirrored runs)."""
+        return self.settings().physics if self.file(self.CONFIG).is_file() else ""
+
     def write_settings(self, settings: RunSettings) -> None:
         """Writes config.json."""
         self._write_json(self.CONFIG, settings.to_json())

@@ -80,9 +80,7 @@ def aggregate(sweep_dir: str | Path, *more: str | Path) -> dict[GroupKey, Group]
         seen.add(s.name)
         rd = RunDir(where / "runs" / s.name)
         made_on = physics.setdefault(group_of(s), {})
-        # A run's physics is in its config.json; a report's synthetic or mirrored runs may have none.
-        physics_of = rd.settings().physics if rd.file(RunDir.CONFIG).is_file() else ""
-        made_on.setdefault(physics_of or "unrecorded", s.name)
+        made_on.setdefault(rd.physics() or "unrecorded", s.name)
         if len(made_on) > 1:  # one statistic over two simulators is no statistic
             (a, ra), (b, rb) = list(made_on.items())[:2]
             raise ConfigError(f"{ra} and {rb} differ only in their seed but were made on different physics "
