@@ -9,4 +9,7 @@ cargo test --release --all-targets --locked
 bash scripts/check_cpu_levels.sh
 bash scripts/setup.sh
 bash scripts/check_pythons.sh
+# torch picks its CPU kernels by instruction set, and the pinned run's fixture was made with the
+# AVX2 ones: an AVX-512 machine uses them too, so that it compares the fixture instead of skipping.
+if grep -qw avx2 /proc/cpuinfo 2>/dev/null; then export ATEN_CPU_CAPABILITY="${ATEN_CPU_CAPABILITY:-avx2}"; fi
 .venv/bin/python -m pytest -q --durations=10 tests

@@ -5,7 +5,8 @@ The fixture holds the reward column of ``pead train --episodes 40 --extend-at 20
 A change that alters the numbers on purpose (physics, defaults) regenerates it with
 ``python tests/test_pinned_run.py`` and says why in its commit. torch picks CPU kernels by
 instruction set, and a last-bit difference in one matmul grows through 40 episodes of
-learning, so the comparison is exact only on the CPU capability the fixture was made on. A new
+learning, so the comparison is exact only on the CPU capability the fixture was made on (AVX2:
+regenerate it with ``ATEN_CPU_CAPABILITY=avx2``, which ``scripts/test.sh`` also sets). A new
 torch release changes kernels too (2.15 → 2.16 moved episode 7's reward in its fifth digit), so
 it is exact only on the torch release the fixture was made on: on another the test skips and
 says so, and the fixture is regenerated with it."""
