@@ -114,6 +114,17 @@ def main() -> None:
             cells.append(f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p {c.p:.3f}: {c.verdict}")
         se = r.std(ddof=1) / np.sqrt(len(r)) if len(r) > 1 else float("nan")
         print(f"| {algo} ({profile}) | `{preset}` | {mode} | {r.mean():.2f} ± {se:.2f} ({len(r)}) | {100 * s:.0f} % | {cells[0]} | {cells[1]} |")
+    # The learners issue's bar "PEAD at least its own 3-D group": every other group against the
+    # 3-D group of its learner, profile and plant, paired by seed.
+    for (algo, profile, preset, mode), runs in sorted(groups.items()):
+        own = {d["train"]["seed"]: d for d in groups.get((algo, profile, preset, "3d"), [])}
+        common = sorted(d["train"]["seed"] for d in runs if d["train"]["seed"] in own) if mode != "3d" else []
+        if len(common) >= 2:
+            by_seed = {d["train"]["seed"]: d for d in runs}
+            held = lambda d: d["eval"]["held_out"]["trained"]["reward"]  # noqa: E731
+            c = paired([held(by_seed[sd]) for sd in common], [held(own[sd]) for sd in common])
+            print(f"{algo} ({profile}) `{preset}` {mode} vs its 3d, seeds {common}: "
+                  f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p {c.p:.3f}: {c.verdict}")
     for preset in sorted({k[2] for k in groups}):
         seeds = sorted({d["train"]["seed"] for k, v in groups.items() if k[2] == preset for d in v})
         for name in ("fixed", "best"):

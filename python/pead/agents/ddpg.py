@@ -72,12 +72,18 @@ class DDPGConfig:
     """After a PEAD extension, the weight of a trust region that holds the actor near the
     extended policy (``pead.learn.extend.Anchor``; 0.4 is TD3+BC's α = 2.5; 0: off, as the
     paper)."""
+    anchor_space: str = "all"
+    """Which directions the anchor holds: "all", or "outside", only those the old space cannot
+    express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
+    exploration noise (beyond the paper)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.noise_rho < 1:
             raise ConfigError(f"invalid config: ddpg.noise_rho = {self.noise_rho} (must be in [0, 1))")
         if self.anchor < 0:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
+        if self.anchor_space not in pead_extend.ANCHOR_SPACES:
+            raise ConfigError(f"invalid config: ddpg.anchor_space = {self.anchor_space!r} (use all or outside)")
         if self.extend_adam not in ("fresh", "carry"):
             raise ConfigError(f"invalid config: ddpg.extend_adam = {self.extend_adam!r} (use fresh or carry)")
 
@@ -104,7 +110,7 @@ class DDPGAgent:
         self.noise_std = np.full(act_dim, cfg.noise_std)
         self.rng = seeds.noise
         self.noise = Correlated(cfg.noise_rho, self.rng)
-        self.anchor = pead_extend.Anchor(cfg.anchor)
+        self.anchor = pead_extend.Anchor(cfg.anchor, space=cfg.anchor_space)
         self._make_optimizers()
 
     def _make_optimizers(self) -> None:
@@ -208,7 +214,7 @@ class DDPGAgent:
         self.buffer.map_actions(ext)
         self.noise_mean, self.noise_std = pead_extend.extend_gaussian_noise(self.noise_mean, self.noise_std, ext)
         self.noise.extend(ext)
-        self.anchor.reset(self.actor)
+        self.anchor.reset(self.actor, ext)
         self._make_optimizers()
         if self.cfg.extend_adam == "carry":
             for name, (opt, params) in old.items():

@@ -69,6 +69,10 @@ class SACConfig:
     anchor: float = 0.0
     """After a PEAD extension, the weight of a trust region that holds the actor's mean action
     near the extended policy's (``pead.learn.extend.Anchor``, as TD3's; 0: off)."""
+    anchor_space: str = "all"
+    """Which directions the anchor holds: "all", or "outside", only those the old space cannot
+    express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
+    exploration noise (beyond the paper)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as cleanrl and SB3 do); False
     samples the untrained policy instead."""
@@ -76,6 +80,8 @@ class SACConfig:
     def __post_init__(self) -> None:
         if self.anchor < 0:
             raise ConfigError(f"invalid config: sac.anchor = {self.anchor} (must be at least 0)")
+        if self.anchor_space not in pead_extend.ANCHOR_SPACES:
+            raise ConfigError(f"invalid config: sac.anchor_space = {self.anchor_space!r} (use all or outside)")
 
 
 class SquashedGaussianActor(nn.Module):
@@ -132,7 +138,7 @@ class SACAgent:
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
         self.buffer = ReplayBuffer(cfg.buffer_size, obs_dim, act_dim, seeds.replay)
         self.rng = seeds.noise
-        self.anchor = pead_extend.Anchor(cfg.anchor, SquashedGaussianActor.deterministic)
+        self.anchor = pead_extend.Anchor(cfg.anchor, SquashedGaussianActor.deterministic, cfg.anchor_space)
         self._make_optimizers()
 
     def _make_optimizers(self) -> None:
@@ -234,7 +240,7 @@ class SACAgent:
         self.critics.extend(f)
         self.buffer.map_actions(ext)
         self._make_optimizers()
-        self.anchor.reset(self.actor)
+        self.anchor.reset(self.actor, ext)
 
 
 ALGO = off_policy("sac", SACConfig, SACAgent, "SAC")

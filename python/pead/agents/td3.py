@@ -70,6 +70,10 @@ class TD3Config:
     anchor: float = 0.0
     """After a PEAD extension, the weight of a trust region that holds the actor near the
     extended policy (``pead.learn.extend.Anchor``; 0: off)."""
+    anchor_space: str = "all"
+    """Which directions the anchor holds: "all", or "outside", only those the old space cannot
+    express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
+    exploration noise (beyond the paper)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as the paper and cleanrl do);
     False explores with the untrained actor plus noise instead."""
@@ -79,6 +83,8 @@ class TD3Config:
             raise ConfigError(f"invalid config: td3.noise_rho = {self.noise_rho} (must be in [0, 1))")
         if self.anchor < 0:
             raise ConfigError(f"invalid config: td3.anchor = {self.anchor} (must be at least 0)")
+        if self.anchor_space not in pead_extend.ANCHOR_SPACES:
+            raise ConfigError(f"invalid config: td3.anchor_space = {self.anchor_space!r} (use all or outside)")
 
 
 class TD3Agent:
@@ -101,7 +107,7 @@ class TD3Agent:
         self.rng = seeds.noise
         self.noise = Correlated(cfg.noise_rho, self.rng)
         self.updates = 0  # critic updates so far: the actor's delay counts them
-        self.anchor = pead_extend.Anchor(cfg.anchor)
+        self.anchor = pead_extend.Anchor(cfg.anchor, space=cfg.anchor_space)
         self._make_optimizers()
 
     def _make_optimizers(self) -> None:
@@ -195,7 +201,7 @@ class TD3Agent:
         for name in ("explore_std", "smooth_std", "smooth_clip"):
             setattr(self, name, pead_extend.extend_gaussian_noise(zero, getattr(self, name), ext)[1])
         self.noise.extend(ext)
-        self.anchor.reset(self.actor)
+        self.anchor.reset(self.actor, ext)
         self._make_optimizers()
 
 

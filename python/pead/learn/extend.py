@@ -117,6 +117,18 @@ def adam_moments(old_opt: torch.optim.Adam, old_params: Sequence[torch.Tensor], 
             new_opt.state[new] = moved
 
 
+ANCHOR_SPACES = ("all", "outside")
+
+
+def outside_projection(ext: np.ndarray) -> np.ndarray:
+    """The m×m orthogonal projection of full actions (row vectors, d ↦ d·P) onto the
+    directions that the old space cannot express: the complement of E's row space, where every
+    action of the old space lies (a = a_rd·E). For the paper's F these are a_x − a_y and the
+    two splits of α, β, γ that keep their mean."""
+    e = np.asarray(ext, dtype=float)
+    return np.eye(e.shape[1]) - np.linalg.pinv(e) @ e
+
+
 class Anchor:
     """A trust region toward the policy of the last extension (``anchor`` of DDPG, TD3 and SAC,
     whose mean action it holds; beyond the paper). Outside the old space the critic has seen
@@ -126,15 +138,25 @@ class Anchor:
     reward's scale (TD3+BC's normalisation, Fujimoto & Gu 2021: weight 0.4 is their α = 2.5)."""
 
     def __init__(self, weight: float,
-                 act: Callable[[Any, torch.Tensor], torch.Tensor] = lambda m, obs: m(obs)) -> None:
-        """``act(actor, obs)``: the actor's deterministic action (a stochastic actor's mean)."""
-        self.weight, self.act = weight, act
+                 act: Callable[[Any, torch.Tensor], torch.Tensor] = lambda m, obs: m(obs),
+                 space: str = "all") -> None:
+        """``act(actor, obs)``: the actor's deterministic action (a stochastic actor's mean).
+        ``space``: "all" holds every direction of the action; "outside" only the directions
+        the old space cannot express (``outside_projection``), where the critic extrapolates,
+        and leaves the actor free along the old space, where the critic has data."""
+        if space not in ANCHOR_SPACES:
+            raise ValueError(f"anchor space {space!r}: use one of {', '.join(ANCHOR_SPACES)}")
+        self.weight, self.act, self.space = weight, act, space
         self.policy: nn.Module | None = None
+        self.proj: torch.Tensor | None = None
 
-    def reset(self, actor: nn.Module) -> None:
-        """At an extension: the extended (exact) actor becomes the anchor, if the weight is on."""
+    def reset(self, actor: nn.Module, ext: np.ndarray) -> None:
+        """At an extension by ``ext``: the extended (exact) actor becomes the anchor, if the
+        weight is on."""
         if self.weight > 0:
             self.policy = copy.deepcopy(actor).requires_grad_(False)
+            if self.space == "outside":
+                self.proj = torch.as_tensor(outside_projection(ext), dtype=torch.float32)
 
     def penalty(self, obs: torch.Tensor, a_pi: torch.Tensor, q: torch.Tensor) -> torch.Tensor | float:
         """What the actor's loss adds for actions ``a_pi`` of value ``q`` (0 before an extension)."""
@@ -142,7 +164,8 @@ class Anchor:
             return 0.0
         with torch.no_grad():
             a_0 = self.act(self.policy, obs)
-        return self.weight * q.abs().mean().detach() * (a_pi - a_0).pow(2).mean()
+        d = a_pi - a_0 if self.proj is None else (a_pi - a_0) @ self.proj.to(a_pi.device)
+        return self.weight * q.abs().mean().detach() * d.pow(2).mean()
 
     @torch.no_grad()
     def action(self, obs: torch.Tensor) -> torch.Tensor:
@@ -150,12 +173,16 @@ class Anchor:
         assert self.policy is not None
         return self.act(self.policy, obs)
 
-    def state_dict(self) -> dict[str, dict[str, torch.Tensor]]:
-        """The anchor's weights under "anchor", for the agent's checkpoint (empty without one)."""
-        return {"anchor": self.policy.state_dict()} if self.policy is not None else {}
+    def state_dict(self) -> dict[str, Any]:
+        """The anchor's weights under "anchor" and an outside anchor's projection under "anchor_proj",
+        for the agent's checkpoint (empty without one)."""
+        if self.policy is None:
+            return {}
+        return {"anchor": self.policy.state_dict(), **({"anchor_proj": self.proj} if self.proj is not None else {})}
 
     def load_state_dict(self, state: dict, actor: nn.Module) -> None:
         """Restores the anchor from an agent's ``state``, shaped as ``actor``."""
         if "anchor" in state:
             self.policy = self.policy or copy.deepcopy(actor).requires_grad_(False)
             self.policy.load_state_dict(state["anchor"])
+            self.proj = state.get("anchor_proj")

@@ -112,6 +112,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "action_l2": Choice((0.0, 1e-3, 1e-2, 3e-2, 1e-1, 3e-1)),
         "actor_hold_episodes": Choice((0, 30)),
         "anchor": Choice((0.0, 0.4, 2.0)),
+        "anchor_space": Choice(("all", "outside")),
     },
     "td3": {
         "actor_lr": LogUniform(3e-5, 3e-3),
@@ -125,6 +126,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "policy_delay": IntRange(1, 3),
         "learning_starts_episode": Choice((5, 10, 20, 30)),
         "anchor": Choice((0.0, 0.4, 2.0)),
+        "anchor_space": Choice(("all", "outside")),
     },
     "sac": {
         "actor_lr": LogUniform(3e-5, 3e-3),
@@ -137,6 +139,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "init_alpha": LogUniform(0.01, 1.0),
         "learning_starts_episode": Choice((5, 10, 20, 30)),
         "anchor": Choice((0.0, 0.4, 2.0)),
+        "anchor_space": Choice(("all", "outside")),
     },
     "ppo": {
         "actor_lr": LogUniform(1e-5, 3e-3),
