@@ -31,8 +31,16 @@ def shipped(shipped_profiles):
     """The profiles the package ships, which the targets run under (conftest hides them elsewhere)."""
 
 
+def _values(algo, profile):
+    """A profile by its values: "paper" for a tuned profile whose search kept the paper's values
+    (PPO's), whose runs are the paper profile's bit for bit, so the study runs them once."""
+    same = ALGOS[algo].profile(profile) == ALGOS[algo].profile("paper")
+    return "paper" if same else profile
+
+
 def _cells(targets):
-    """(algo, mode, extension point, preset, profile) → seeds, over every 3-D / 6-D / PEAD run."""
+    """(algo, mode, extension point, preset, profile by value) → seeds, over every 3-D / 6-D /
+    PEAD run."""
     cells: dict[tuple, set[int]] = {}
     for t in targets:
         for r in t.runs:
@@ -40,7 +48,7 @@ def _cells(targets):
             if tc.stages or tc.env:
                 continue
             ext = tc.extend_at if tc.mode == "pead" else ""
-            cells.setdefault((r.algo, tc.mode, ext, tc.preset, tc.profile), set()).add(tc.seed)
+            cells.setdefault((r.algo, tc.mode, ext, tc.preset, _values(r.algo, tc.profile)), set()).add(tc.seed)
             assert tc.episodes == BUDGET.get(r.algo, (300, ""))[0], r.name
     return cells
 
@@ -49,7 +57,7 @@ def test_the_targets_cover_issue_25s_study(shipped):
     targets = [load_target(n) for n in TARGETS if n != "extension"]
     cells = _cells(targets)
     for algo in ALGOS:
-        default = ALGOS[algo].default_profile()
+        default = _values(algo, ALGOS[algo].default_profile())
         ext = BUDGET.get(algo, (0, "150"))[1]
         for mode in ("3d", "6d", "pead"):
             key = (algo, mode, ext if mode == "pead" else "")
@@ -71,7 +79,7 @@ def test_each_target_fits_an_hour_on_two_cores_and_no_run_is_in_two(shipped):
         assert t.minutes(workers=2) <= 60, f"{name}: {t.minutes(2):.0f} min on 2 cores"
         for r in t.runs:
             assert seen.setdefault(r.name, name) == name, f"{r.name} in {seen[r.name]} and {name}"
-    assert len(seen) == 663
+    assert len(seen) == 633
 
 
 def test_the_estimate_hands_runs_to_the_first_free_worker():
@@ -86,13 +94,13 @@ def test_reproduce_lists_the_targets_and_one_targets_runs(shipped, tmp_path, mon
     assert main(["reproduce", "--target", "all", "--dry-run", "--workers", "2"]) == 0
     out = capsys.readouterr().out.splitlines()
     table = {line.split()[0]: line.split()[1:4] for line in out[1:-1]}
-    assert table["paper-ddpg"] == ["60", "0", "30.0"] and table["paper-ppo"] == ["30", "0", "33.8"]
-    assert table["all"] == ["663", "0", "616.5"] and set(table) == {*TARGETS, "all"}
-    assert main(["reproduce", "--target", "paper-ppo", "--dry-run", "--workers", "2"]) == 0
+    assert table["paper-ddpg"] == ["60", "0", "30.0"] and table["paper-ppo-faithful"] == ["30", "0", "33.8"]
+    assert table["all"] == ["633", "0", "582.8"] and set(table) == {*TARGETS, "all"}
+    assert main(["reproduce", "--target", "paper-ppo-faithful", "--dry-run", "--workers", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 31 and lines[0].startswith("ppo-3d-paper-s0")
-    assert lines[-1].startswith("target paper-ppo: 30 runs (0 finished) from ") and \
-        "into runs/study-v03/runs, est. 34 min on 2 workers, profiles ppo tuned" in lines[-1]
+    assert lines[-1].startswith("target paper-ppo-faithful: 30 runs (0 finished) from ") and \
+        "into runs/study-v03/runs, est. 34 min on 2 workers, profiles ppo paper" in lines[-1]
     assert not (tmp_path / "runs").exists(), "a dry run trains nothing"
 
 
@@ -105,8 +113,8 @@ def _one_line_error(argv, capsys, culprit):
 
 def test_reproduce_mistakes_are_one_line(tmp_path, capsys):
     _one_line_error(["reproduce", "--target", "nope", "--dry-run"], capsys, "--target nope: no such target")
-    _one_line_error(["reproduce", "--target", "paper-ppo", "--preset", "hard", "--dry-run"], capsys, "--preset")
-    _one_line_error(["reproduce", "--target", "paper-ppo", "--profile", "paper", "--dry-run"], capsys, "--profile")
+    _one_line_error(["reproduce", "--target", "paper-ppo-faithful", "--preset", "hard", "--dry-run"], capsys, "--preset")
+    _one_line_error(["reproduce", "--target", "paper-ppo-faithful", "--profile", "paper", "--dry-run"], capsys, "--profile")
     _one_line_error(["reproduce", "--out", str(tmp_path), "--storage", "file:///x", "--dry-run"], capsys, "--storage")
     _one_line_error(["reproduce", "--summary", str(tmp_path)], capsys, "no finished runs")
 
