@@ -109,6 +109,14 @@ def test_a_local_sweep_runs_skips_finished_runs_and_resumes_an_interrupted_one(t
     rd.write_settings(replace(made, algo_config={**made.algo_config, "actor_lr": 0.5}))
     with pytest.raises(ConfigError, match=f"other settings .* e.g. {done.name}"):
         _run_tiny(tmp_path, "local", workers=1)
+    # One made before a hyperparameter was added lacks its key: absent reads as the default
+    # (a new hyperparameter's default trains as before), so it is reused; at another value it
+    # would not be.
+    older = {k: v for k, v in made.algo_config.items() if k != "invert_gradients"}
+    assert len(older) == len(made.algo_config) - 1
+    rd.write_settings(replace(made, algo_config=older))
+    results, logs = _run_tiny(tmp_path, "local", workers=1)
+    assert "8 finished, 0 to run" in logs[0] and not results
     # So is one made on other physics, or on physics it did not record.
     for physics in ("0" * 16, ""):
         rd.write_settings(replace(made, physics=physics))

@@ -68,6 +68,14 @@ class DDPGConfig:
     """Adam at a PEAD extension: "fresh" rebuilds it (as before), "carry" keeps its moments,
     mapped onto the extended weights (``pead.learn.extend.adam_moments``; beyond the paper)."""
 
+    invert_gradients: bool = False
+    """Hausknecht & Stone (2016)'s inverting gradients instead of the tanh head: the actor's
+    output is linear and the actor loss's action gradient is scaled by the room left to the
+    bound in the direction it pushes ((b − a)/2b up, (a + b)/2b down; past the bound it turns
+    back). A tanh head saturates: once |pre-tanh| > 2 its gradient is 14× weaker and the policy
+    freezes at a corner of the box. Here the pull toward a bound fades as it nears it while a
+    pull back keeps its strength, so a policy never freezes (beyond the paper)."""
+
     anchor: float = 0.0
     """After a PEAD extension, the weight of a trust region that holds the actor near the
     extended policy (``pead.learn.extend.Anchor``; 0.4 is TD3+BC's α = 2.5; 0: off, as the
@@ -84,8 +92,20 @@ class DDPGConfig:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: ddpg.anchor_space = {self.anchor_space!r} (use all or outside)")
+        if self.invert_gradients and self.action_l2 > 0:
+            raise ConfigError("invalid config: ddpg.action_l2 acts on a tanh head's pre-activation; "
+                              "ddpg.invert_gradients has none (set one of them)")
         if self.extend_adam not in ("fresh", "carry"):
             raise ConfigError(f"invalid config: ddpg.extend_adam = {self.extend_adam!r} (use fresh or carry)")
+
+
+def invert_gradients(g: torch.Tensor, a: torch.Tensor, bound: float) -> torch.Tensor:
+    """The loss gradient ``g`` at actions ``a`` in [−bound, bound], inverted (Hausknecht & Stone
+    2016, eq. in 4.2.3): a step that would raise a (g < 0) is scaled by (bound − a)/(2 bound), one
+    that would lower it by (a + bound)/(2 bound); beyond the bound the factor is negative and the
+    step points back inside."""
+    up = g < 0
+    return g * torch.where(up, bound - a, a + bound) / (2.0 * bound)
 
 
 class DDPGAgent:
@@ -97,7 +117,7 @@ class DDPGAgent:
         seeds = seed if isinstance(seed, RunSeeds) else run_seeds(seed)
         torch.manual_seed(seeds.torch)
         self.cfg, self.bound, self.device = cfg, bound, device
-        self.actor = Actor(obs_dim, act_dim, bound, cfg.hidden, squash).to(device)
+        self.actor = Actor(obs_dim, act_dim, bound, cfg.hidden, "linear" if cfg.invert_gradients else squash).to(device)
         if cfg.actor_out_init > 0:
             with torch.no_grad():
                 for p in (self.actor.out.weight, self.actor.out.bias):
@@ -151,7 +171,8 @@ class DDPGAgent:
         t = lambda x: torch.as_tensor(x, dtype=dtype, device=self.device)  # noqa: E731
         obs, act, rew, nxt, done = map(t, batch)
         with torch.no_grad():
-            target = rew + self.cfg.gamma * (1.0 - done) * self.critic_target(nxt, self.actor_target(nxt))
+            a_next = self.actor_target(nxt).clamp(-self.bound, self.bound)  # what the env would apply
+            target = rew + self.cfg.gamma * (1.0 - done) * self.critic_target(nxt, a_next)
         q_loss = F_nn.mse_loss(self.critic(obs, act), target)
         self.critic_opt.zero_grad()
         q_loss.backward()
@@ -168,13 +189,17 @@ class DDPGAgent:
     def _actor_step(self, obs: torch.Tensor) -> torch.Tensor:
         z = self.actor.pre_squash(obs)
         a_pi = self.bound * torch.tanh(z) if self.actor.squash == "tanh" else z
-        q = self.critic(obs, a_pi)
-        pi_loss = -q.mean()
-        pi_loss = pi_loss + self.anchor.penalty(obs, a_pi, q)
-        if self.cfg.action_l2 > 0:
-            pi_loss = pi_loss + self.cfg.action_l2 * z.pow(2).mean()
+        # With inverted gradients the loss is taken at a detached action, and its gradient,
+        # rescaled, is sent back through the actor.
+        a_in = a_pi.detach().requires_grad_(True) if self.cfg.invert_gradients else a_pi
+        q = self.critic(obs, a_in)
+        pi_loss = -q.mean() + self.anchor.penalty(obs, a_in, q)
         self.actor_opt.zero_grad()
-        pi_loss.backward()
+        if self.cfg.invert_gradients:
+            (g,) = torch.autograd.grad(pi_loss, a_in)
+            a_pi.backward(invert_gradients(g, a_pi.detach(), self.bound))
+        else:
+            (pi_loss + (self.cfg.action_l2 * z.pow(2).mean() if self.cfg.action_l2 > 0 else 0.0)).backward()
         self.actor_opt.step()
         return pi_loss.detach()
 

@@ -1,0 +1,75 @@
+"""``invert_gradients`` (DDPG): a linear actor head whose action gradient is scaled by the room
+left to the bound (Hausknecht & Stone 2016). What it pins: the scaling itself, that the actor
+step follows it (an actor pushed toward a bound slows as it nears it and never passes it, where
+a tanh head runs into its flat tail), the exact PEAD extension on the linear head, and that it
+excludes ``action_l2``."""
+
+import numpy as np
+import pytest
+import torch
+
+from pead import agents
+from pead.agents import ddpg
+from pead.errors import ConfigError
+
+from offpolicy_cases import FAST, Chain, fill_buffer, random_inputs
+
+PAPER = Chain("3d,6d")
+
+
+def test_the_gradient_is_scaled_by_the_room_left_toward_the_bound_it_pushes_to():
+    a = torch.tensor([-0.8, -0.4, 0.0, 0.4, 0.8, 1.0])
+    up, down = torch.full_like(a, -1.0), torch.full_like(a, 1.0)  # loss gradients: raise a, lower a
+    torch.testing.assert_close(ddpg.invert_gradients(up, a, 0.8), -(0.8 - a) / 1.6)
+    torch.testing.assert_close(ddpg.invert_gradients(down, a, 0.8), (a + 0.8) / 1.6)
+    # At the bound a push outward vanishes, a push inward keeps its whole strength; past it the
+    # push outward turns back inside.
+    assert ddpg.invert_gradients(up, a, 0.8)[4] == 0 and ddpg.invert_gradients(down, a, 0.8)[4] == 1
+    assert ddpg.invert_gradients(up, a, 0.8)[5] > 0
+
+
+def _agent(**over):
+    cfg = agents.get("ddpg").config({**FAST, **over})
+    agent = ddpg.DDPGAgent(12, PAPER.dim, 0.8, cfg, 0)
+    fill_buffer(agent, PAPER.dim)
+    return agent
+
+
+def test_an_actor_pushed_to_a_bound_settles_at_it_instead_of_freezing_past_it():
+    """A critic that rewards a large first action (Q = 50·a₀) drives the actor to the bound: the
+    tanh head saturates (its pre-activation runs past 2, where it freezes); the inverted one
+    settles at the bound, the states it overshoots pulled back by the same rule (the env clips
+    the rest)."""
+    x = random_inputs(PAPER.dim)[0].float()
+    for agent in (_agent(invert_gradients=True), _agent()):
+        for p in agent.critic.parameters():
+            p.requires_grad_(False)
+        agent.critic.forward = lambda obs, act: 50.0 * act[:, :1]
+        for _ in range(300):
+            agent._actor_step(x)
+        with torch.no_grad():
+            z = agent.actor.pre_squash(x)[:, 0]
+            a = agent.actor(x)[:, 0]
+        if agent.cfg.invert_gradients:
+            assert agent.actor.squash == "linear"
+            assert abs(float(a.mean()) - 0.8) < 0.05 and float(a.max()) < 1.2, a
+        else:
+            assert float(z.abs().mean()) > 2.0, "the tanh head saturates where the inverted one does not"
+
+
+def test_the_linear_head_extends_exactly_and_acts_inside_the_box():
+    agent = _agent(invert_gradients=True)
+    for _ in range(20):
+        agent.update(agent.buffer.sample(16))
+    x = random_inputs(PAPER.dim)[0].float()
+    obs = x.numpy()
+    before = agent.act(obs, explore=False) @ PAPER.ext
+    for f, ext in PAPER.steps:
+        agent.extend(f, ext)
+    np.testing.assert_allclose(agent.act(obs, explore=False), before, atol=1e-6)
+    assert np.abs(agent.act(obs, explore=True)).max() <= 0.8
+
+
+def test_it_excludes_action_l2():
+    with pytest.raises(ConfigError, match="ddpg.invert_gradients"):
+        ddpg.DDPGConfig(invert_gradients=True, action_l2=0.1)
