@@ -1,4 +1,4 @@
-"""``invert_gradients`` (DDPG): a linear actor head whose action gradient is scaled by the room
+"""``invert_gradients`` (DDPG, TD3): a linear actor head whose action gradient is scaled by the room
 left to the bound (Hausknecht & Stone 2016). What it pins: the scaling itself, that the actor
 step follows it (an actor pushed toward a bound slows as it nears it and never passes it, where
 a tanh head runs into its flat tail), the exact PEAD extension on the linear head, and that it
@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from pead import agents
-from pead.agents import ddpg
+from pead.agents import ddpg, nets, td3
 from pead.errors import ConfigError
 
 from offpolicy_cases import FAST, Chain, fill_buffer, random_inputs
@@ -20,17 +20,17 @@ PAPER = Chain("3d,6d")
 def test_the_gradient_is_scaled_by_the_room_left_toward_the_bound_it_pushes_to():
     a = torch.tensor([-0.8, -0.4, 0.0, 0.4, 0.8, 1.0])
     up, down = torch.full_like(a, -1.0), torch.full_like(a, 1.0)  # loss gradients: raise a, lower a
-    torch.testing.assert_close(ddpg.invert_gradients(up, a, 0.8), -(0.8 - a) / 1.6)
-    torch.testing.assert_close(ddpg.invert_gradients(down, a, 0.8), (a + 0.8) / 1.6)
+    torch.testing.assert_close(nets.invert_gradients(up, a, 0.8), -(0.8 - a) / 1.6)
+    torch.testing.assert_close(nets.invert_gradients(down, a, 0.8), (a + 0.8) / 1.6)
     # At the bound a push outward vanishes, a push inward keeps its whole strength; past it the
     # push outward turns back inside.
-    assert ddpg.invert_gradients(up, a, 0.8)[4] == 0 and ddpg.invert_gradients(down, a, 0.8)[4] == 1
-    assert ddpg.invert_gradients(up, a, 0.8)[5] > 0
+    assert nets.invert_gradients(up, a, 0.8)[4] == 0 and nets.invert_gradients(down, a, 0.8)[4] == 1
+    assert nets.invert_gradients(up, a, 0.8)[5] > 0
 
 
-def _agent(**over):
-    cfg = agents.get("ddpg").config({**FAST, **over})
-    agent = ddpg.DDPGAgent(12, PAPER.dim, 0.8, cfg, 0)
+def _agent(name="ddpg", **over):
+    cfg = agents.get(name).config({**FAST, **over})
+    agent = (ddpg.DDPGAgent if name == "ddpg" else td3.TD3Agent)(12, PAPER.dim, 0.8, cfg, 0)
     fill_buffer(agent, PAPER.dim)
     return agent
 
@@ -57,8 +57,10 @@ def test_an_actor_pushed_to_a_bound_settles_at_it_instead_of_freezing_past_it():
             assert float(z.abs().mean()) > 2.0, "the tanh head saturates where the inverted one does not"
 
 
-def test_the_linear_head_extends_exactly_and_acts_inside_the_box():
-    agent = _agent(invert_gradients=True)
+@pytest.mark.parametrize("name", ["ddpg", "td3"])
+def test_the_linear_head_extends_exactly_and_acts_inside_the_box(name):
+    agent = _agent(name, invert_gradients=True)
+    assert agent.actor.squash == "linear"
     for _ in range(20):
         agent.update(agent.buffer.sample(16))
     x = random_inputs(PAPER.dim)[0].float()

@@ -12,7 +12,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F_nn
 
-from pead.agents.nets import Actor, Critic
+from pead.agents.nets import Actor, Critic, actor_backward
 from pead.agents.registry import off_policy
 from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
@@ -99,15 +99,6 @@ class DDPGConfig:
             raise ConfigError(f"invalid config: ddpg.extend_adam = {self.extend_adam!r} (use fresh or carry)")
 
 
-def invert_gradients(g: torch.Tensor, a: torch.Tensor, bound: float) -> torch.Tensor:
-    """The loss gradient ``g`` at actions ``a`` in [−bound, bound], inverted (Hausknecht & Stone
-    2016, eq. in 4.2.3): a step that would raise a (g < 0) is scaled by (bound − a)/(2 bound), one
-    that would lower it by (a + bound)/(2 bound); beyond the bound the factor is negative and the
-    step points back inside."""
-    up = g < 0
-    return g * torch.where(up, bound - a, a + bound) / (2.0 * bound)
-
-
 class DDPGAgent:
     """Actor, critic, their targets, optimizers, replay buffer and exploration noise."""
 
@@ -189,19 +180,16 @@ class DDPGAgent:
     def _actor_step(self, obs: torch.Tensor) -> torch.Tensor:
         z = self.actor.pre_squash(obs)
         a_pi = self.bound * torch.tanh(z) if self.actor.squash == "tanh" else z
-        # With inverted gradients the loss is taken at a detached action, and its gradient,
-        # rescaled, is sent back through the actor.
-        a_in = a_pi.detach().requires_grad_(True) if self.cfg.invert_gradients else a_pi
-        q = self.critic(obs, a_in)
-        pi_loss = -q.mean() + self.anchor.penalty(obs, a_in, q)
+
+        def loss_at(a: torch.Tensor) -> torch.Tensor:
+            q = self.critic(obs, a)
+            return -q.mean() + self.anchor.penalty(obs, a, q)
+
+        l2 = self.cfg.action_l2 * z.pow(2).mean() if self.cfg.action_l2 > 0 else None
         self.actor_opt.zero_grad()
-        if self.cfg.invert_gradients:
-            (g,) = torch.autograd.grad(pi_loss, a_in)
-            a_pi.backward(invert_gradients(g, a_pi.detach(), self.bound))
-        else:
-            (pi_loss + (self.cfg.action_l2 * z.pow(2).mean() if self.cfg.action_l2 > 0 else 0.0)).backward()
+        pi_loss = actor_backward(loss_at, a_pi, self.bound, self.cfg.invert_gradients, l2)
         self.actor_opt.step()
-        return pi_loss.detach()
+        return pi_loss
 
     def state_dict(self) -> dict:
         """Networks, targets, optimizers and noise as tensors (see ``pead.learn.checkpoint``)."""

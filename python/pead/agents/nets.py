@@ -6,6 +6,8 @@ the env's raw observations and scales them first (``ObsScale``), the one place t
 
 from __future__ import annotations
 
+from typing import Callable
+
 import torch
 from torch import nn
 
@@ -63,3 +65,27 @@ class Critic(nn.Module):
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         h = torch.relu(self.obs_in(self.obs_scale(obs)) + self.act_in(act))
         return self.q(torch.relu(self.fc2(h))).squeeze(-1)
+
+
+def invert_gradients(g: torch.Tensor, a: torch.Tensor, bound: float) -> torch.Tensor:
+    """The loss gradient ``g`` at actions ``a`` in [−bound, bound], inverted (Hausknecht & Stone
+    2016, section 4.2.3): a step that would raise a (g < 0) is scaled by (bound − a)/(2 bound), one
+    that would lower it by (a + bound)/(2 bound); beyond the bound the factor is negative and the
+    step points back inside."""
+    return g * torch.where(g < 0, bound - a, a + bound) / (2.0 * bound)
+
+
+def actor_backward(loss_at: Callable[[torch.Tensor], torch.Tensor], a_pi: torch.Tensor, bound: float,
+                   invert: bool, extra: torch.Tensor | None = None) -> torch.Tensor:
+    """Backpropagates an off-policy actor's loss ``loss_at(a)`` (plus ``extra``) at its actions
+    ``a_pi``; with ``invert`` the loss is taken at the detached actions and its action gradient
+    goes back through the actor inverted (``invert_gradients``). Returns the detached loss."""
+    if not invert:
+        loss = loss_at(a_pi) if extra is None else loss_at(a_pi) + extra
+        loss.backward()
+        return loss.detach()
+    a_in = a_pi.detach().requires_grad_(True)
+    loss = loss_at(a_in)
+    (g,) = torch.autograd.grad(loss, a_in)
+    a_pi.backward(invert_gradients(g, a_pi.detach(), bound))
+    return loss.detach()

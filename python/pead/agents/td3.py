@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from pead.agents.nets import Actor, Critic
+from pead.agents.nets import Actor, Critic, actor_backward
 from pead.agents.registry import off_policy
 from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
@@ -74,6 +74,9 @@ class TD3Config:
     """Which directions the anchor holds: "all", or "outside", only those the old space cannot
     express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
     exploration noise (beyond the paper)."""
+    invert_gradients: bool = False
+    """A linear actor head with inverted action gradients instead of the tanh head
+    (``pead.agents.ddpg.DDPGConfig.invert_gradients``; beyond the paper)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as the paper and cleanrl do);
     False explores with the untrained actor plus noise instead."""
@@ -96,7 +99,7 @@ class TD3Agent:
         seeds = seed if isinstance(seed, RunSeeds) else run_seeds(seed)
         torch.manual_seed(seeds.torch)
         self.cfg, self.bound, self.device = cfg, bound, device
-        self.actor = Actor(obs_dim, act_dim, bound, cfg.hidden).to(device)
+        self.actor = Actor(obs_dim, act_dim, bound, cfg.hidden, "linear" if cfg.invert_gradients else "tanh").to(device)
         self.critics = TwinQ(lambda: Critic(obs_dim, act_dim, cfg.hidden).to(device), cfg.critic_lr)
         self.actor_target = copy.deepcopy(self.actor)
         self.buffer = ReplayBuffer(cfg.buffer_size, obs_dim, act_dim, seeds.replay)
@@ -158,13 +161,13 @@ class TD3Agent:
         self.updates += 1
         if self.updates % self.cfg.policy_delay == 0:
             if train_actor:
-                a_pi = self.actor(obs)
-                q = self.critics.qf1(obs, a_pi)
-                pi_loss = -q.mean() + self.anchor.penalty(obs, a_pi, q)
+                def loss_at(a: torch.Tensor) -> torch.Tensor:
+                    q = self.critics.qf1(obs, a)
+                    return -q.mean() + self.anchor.penalty(obs, a, q)
+
                 self.actor_opt.zero_grad()
-                pi_loss.backward()
+                out["losses/actor_loss"] = actor_backward(loss_at, self.actor(obs), self.bound, self.cfg.invert_gradients)
                 self.actor_opt.step()
-                out["losses/actor_loss"] = pi_loss.detach()
             with torch.no_grad():
                 torch._foreach_lerp_(list(self.actor_target.parameters()), list(self.actor.parameters()), self.cfg.tau)
             self.critics.soft_update(self.cfg.tau)
