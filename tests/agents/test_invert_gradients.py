@@ -1,8 +1,8 @@
 """``invert_gradients`` (DDPG, TD3): a linear actor head whose action gradient is scaled by the room
 left to the bound (Hausknecht & Stone 2016). What it pins: the scaling itself, that the actor
 step follows it (an actor pushed toward a bound slows as it nears it and never passes it, where
-a tanh head runs into its flat tail), the exact PEAD extension on the linear head, and that it
-excludes ``action_l2``."""
+a tanh head runs into its flat tail), the exact PEAD extension on the linear head, and ``action_l2``
+on it."""
 
 import numpy as np
 import pytest
@@ -10,7 +10,6 @@ import torch
 
 from pead import agents
 from pead.agents import ddpg, nets, td3
-from pead.errors import ConfigError
 
 from offpolicy_cases import FAST, Chain, fill_buffer, random_inputs
 
@@ -72,6 +71,14 @@ def test_the_linear_head_extends_exactly_and_acts_inside_the_box(name):
     assert np.abs(agent.act(obs, explore=True)).max() <= 0.8
 
 
-def test_it_excludes_action_l2():
-    with pytest.raises(ConfigError, match="ddpg.invert_gradients"):
-        ddpg.DDPGConfig(invert_gradients=True, action_l2=0.1)
+def test_on_the_linear_head_action_l2_pulls_the_action_itself_toward_zero():
+    """With no critic gradient (Q constant) only ``action_l2`` moves the actor: toward a = 0."""
+    x = random_inputs(PAPER.dim)[0].float()
+    agent = _agent(invert_gradients=True, action_l2=1.0)
+    agent.critic.forward = lambda obs, act: 0.0 * act[:, :1]
+    with torch.no_grad():
+        agent.actor.out.bias.fill_(0.5)
+    before = float(agent.actor(x).abs().mean())
+    for _ in range(50):
+        agent._actor_step(x)
+    assert float(agent.actor(x).abs().mean()) < 0.5 * before

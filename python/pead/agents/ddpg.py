@@ -57,7 +57,8 @@ class DDPGConfig:
     the untrained policy is a = 0, fixed K̂ itself; 0 keeps torch's default (paper silent)."""
     action_l2: float = 0.0
     """Weight of the mean squared pre-tanh output in the actor's loss: it keeps the actor off
-    tanh's flat tails, where its gradient vanishes and the policy freezes bang-bang."""
+    tanh's flat tails, where its gradient vanishes and the policy freezes bang-bang. On the
+    linear head of ``invert_gradients`` it is the action itself, pulled toward a = 0 (fixed K̂)."""
     actor_hold_episodes: int = 0
     """After a PEAD extension, episodes in which only the critic learns and the actor keeps its
     extended (exact) policy. Right after an extension the critic has seen no action outside the
@@ -92,9 +93,6 @@ class DDPGConfig:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: ddpg.anchor_space = {self.anchor_space!r} (use all or outside)")
-        if self.invert_gradients and self.action_l2 > 0:
-            raise ConfigError("invalid config: ddpg.action_l2 acts on a tanh head's pre-activation; "
-                              "ddpg.invert_gradients has none (set one of them)")
         if self.extend_adam not in ("fresh", "carry"):
             raise ConfigError(f"invalid config: ddpg.extend_adam = {self.extend_adam!r} (use fresh or carry)")
 

@@ -87,5 +87,7 @@ def actor_backward(loss_at: Callable[[torch.Tensor], torch.Tensor], a_pi: torch.
     a_in = a_pi.detach().requires_grad_(True)
     loss = loss_at(a_in)
     (g,) = torch.autograd.grad(loss, a_in)
-    a_pi.backward(invert_gradients(g, a_pi.detach(), bound))
-    return loss.detach()
+    # The surrogate's gradient is Jᵀ·(inverted g), plus ``extra``'s own, uninverted.
+    surrogate = (a_pi * invert_gradients(g, a_pi.detach(), bound)).sum()
+    (surrogate if extra is None else surrogate + extra).backward()
+    return loss.detach() if extra is None else (loss + extra).detach()

@@ -113,6 +113,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "actor_hold_episodes": Choice((0, 30)),
         "anchor": Choice((0.0, 0.4, 2.0)),
         "anchor_space": Choice(("all", "outside")),
+        "invert_gradients": Choice((False, True)),
     },
     "td3": {
         "actor_lr": LogUniform(3e-5, 3e-3),
@@ -127,6 +128,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "learning_starts_episode": Choice((5, 10, 20, 30)),
         "anchor": Choice((0.0, 0.4, 2.0)),
         "anchor_space": Choice(("all", "outside")),
+        "invert_gradients": Choice((False, True)),
     },
     "sac": {
         "actor_lr": LogUniform(3e-5, 3e-3),
