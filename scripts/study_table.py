@@ -15,6 +15,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from pead import _native
+
 #: The paper's extension points (issue 25: "at the paper's extension points").
 PEAD = {"ddpg": "pead @150", "td3": "pead @150", "sac": "pead @150", "ppo": "pead @800", "ars": "pead @800"}
 ALGOS = ("ddpg", "ppo", "td3", "sac", "ars")
@@ -70,7 +72,9 @@ def main(argv: list[str]) -> int:
         if r["stages"] in ("3d", "6d", PEAD[r["algo"]]):
             mode = "pead" if r["stages"].startswith("pead") else r["stages"]
             cells.setdefault((plant, r["algo"], profile.rstrip("]") or "paper"), {})[mode] = r
-    order = list(CORE) + sorted({p for p, _, _ in cells} - set(CORE))
+    # The report's plant order (pead.study.report.PRESETS), the cited cell first.
+    order = list(CORE) + [p for p in _native.preset_names() if p not in CORE]
+    order += sorted({p for p, _, _ in cells} - set(order))
     print("| plant | learner (profile) | seeds | 3-D | 6-D | PEAD | fixed K̂ |")
     print("|---|---|---|---|---|---|---|")
     for (plant, algo, profile) in sorted(cells, key=lambda k: (order.index(k[0]), ALGOS.index(k[1]), k[2])):
