@@ -15,7 +15,7 @@ import hashlib
 import json
 import os
 import pickle
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -89,6 +89,13 @@ class RunSettings:
             train = {k: v for k, v in asdict(s.train).items() if k not in EXECUTION_KEYS}
             return s.algo, train, json.loads(json.dumps(s.algo_config))  # tuples read back as lists
         return key(self) == key(other) and self.physics == other.physics != ""
+
+    def with_added_defaults(self, defaults: dict[str, Any]) -> RunSettings:
+        """These settings with every hyperparameter that config.json lacks set to its value in
+        ``defaults``: one added since the run was made. pead's rule for a new hyperparameter is
+        a default that trains as before, so the run is the same run at that default."""
+        added = {k: v for k, v in defaults.items() if k not in self.algo_config}
+        return replace(self, algo_config={**self.algo_config, **added}) if added else self
 
     def to_json(self) -> dict[str, Any]:
         """config.json's form: {"algo", "profile", "physics", "train", ALGO: hyperparameters}."""

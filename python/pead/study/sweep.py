@@ -42,7 +42,7 @@ import multiprocessing
 import os
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -103,11 +103,8 @@ class RunSpec:
         its name but fails this, and so does one made on other physics (``physics_digest``)."""
         train = TrainConfig(**self.train)
         today = RunSettings(self.algo, train, asdict(self.algo_config()), physics_digest(train.env_config()))
-        # A hyperparameter added since the run was made is absent from its config.json; pead's
-        # rule for a new one is a default that trains as before, so absent reads as default.
         if settings.algo == self.algo:
-            added = {k: v for k, v in asdict(ALGOS[self.algo].config_cls()).items() if k not in settings.algo_config}
-            settings = replace(settings, algo_config={**settings.algo_config, **added})
+            settings = settings.with_added_defaults(asdict(ALGOS[self.algo].config_cls()))
         return settings.same_run(today)
 
 
