@@ -7,8 +7,11 @@ report's "Training" table (docs/results.md).
 
 With ``--claims``: one line per claim of the summary (``pead reproduce --summary``), the plants ×
 learners where it holds and where it does not hold with each difference and its 90 % interval,
-and the ties' count and range. A group's cell is its pooled held-out reward and success; a group with fewer seeds than the
-plant's most has them in brackets (fixed K̂ is over the plant's most-seeded episodes).
+and the ties' count and range.
+
+Without it, a cell is a group's pooled held-out reward and success. A mode with fewer seeds
+than its row has them in brackets. Fixed K̂ is pooled over the plant's most-seeded episodes, and
+a row with fewer seeds says so.
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """``invert_gradients`` (DDPG, TD3): a linear actor head whose action gradient is scaled by the room
 left to the bound (Hausknecht & Stone 2016). What it pins: the scaling itself, that the actor
-step follows it (an actor pushed toward a bound slows as it nears it and never passes it, where
-a tanh head runs into its flat tail), the exact PEAD extension on the linear head, and ``action_l2``
+step follows it (an actor pushed toward a bound settles at it, where a tanh head runs into its
+flat tail), the exact PEAD extension on the linear head, and ``action_l2``
 on it."""
 
 import numpy as np
