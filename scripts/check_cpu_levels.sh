@@ -1,18 +1,28 @@
 #!/usr/bin/env bash
-# The x86-64-v3 build (PEAD_TARGET_CPU=x86-64-v3, AVX2 + FMA) must give the portable build's
-# trajectories bit for bit: builds the throughput example both ways and compares the digests of
-# the same episodes. Skipped where the CPU lacks AVX2/FMA or is not x86-64.
+# Every x86-64 level this CPU supports (scripts/cpu_level.sh --all: x86-64-v3, AVX2 + FMA;
+# x86-64-v4, AVX-512) must give the portable build's trajectories bit for bit: builds the
+# throughput example at each level and compares the digests of the same episodes on three
+# plants. Skipped where the CPU supports no level above the portable one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ "$(uname -m)" != x86_64 ] || ! grep -qw avx2 /proc/cpuinfo || ! grep -qw fma /proc/cpuinfo; then
+levels=$(bash scripts/cpu_level.sh --all)
+if [ -z "$levels" ]; then
     echo "check_cpu_levels: skipped (no x86-64-v3 CPU here)"
     exit 0
 fi
-digest() { "$1" --episodes 1 --envs 4 | tail -1 | sed 's/.*"digest":"\([0-9a-f]*\)".*/\1/'; }
+digest() { "$1" --preset "$2" --episodes 1 --envs 4 | tail -1 | sed 's/.*"digest":"\([0-9a-f]*\)".*/\1/'; }
 cargo build --release --locked -q -p pead-sim --example throughput
-RUSTFLAGS="-C target-cpu=x86-64-v3" CARGO_TARGET_DIR=target/x86-64-v3 \
-    cargo build --release --locked -q -p pead-sim --example throughput
-portable=$(digest target/release/examples/throughput)
-v3=$(digest target/x86-64-v3/release/examples/throughput)
-echo "trajectory digest: portable $portable, x86-64-v3 $v3"
-[ "$portable" = "$v3" ] || { echo "x86-64-v3 build changes results" >&2; exit 1; }
+for level in $levels; do
+    RUSTFLAGS="-C target-cpu=$level" CARGO_TARGET_DIR=target/$level \
+        cargo build --release --locked -q -p pead-sim --example throughput
+done
+for preset in paper paper-edge hard; do
+    portable=$(digest target/release/examples/throughput "$preset")
+    line="$preset: portable $portable"
+    for level in $levels; do
+        d=$(digest "target/$level/release/examples/throughput" "$preset")
+        line="$line, $level $d"
+        [ "$d" = "$portable" ] || { echo "$line" >&2; echo "the $level build changes results" >&2; exit 1; }
+    done
+    echo "trajectory digest, $line"
+done

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs every test from a fresh clone: Rust unit, physics and property tests, the x86-64-v3
+# Runs every test from a fresh clone: Rust unit, physics and property tests, the CPU-level
 # bit-identity check, then the Python package (built into .venv with maturin), `pip install .`
 # and a smoke test on every CPython 3.10-3.13 here, and pytest (hypothesis included). Installs
 # what it needs itself.

@@ -4,9 +4,13 @@ record, ``pead/ThreePegAssemblyIsotropic-v0``: the pre-0.2 plant)."""
 
 import gymnasium
 
-from pead.config import PeadConfig
-from pead.envs import AssemblyEnv, AssemblyVecEnv
-from pead.errors import ActionError, ClosedError, ConfigError, PeadError, ResetNeeded, SimulationError
+from pead import _cpu
+
+_cpu.check()  # before the native extension loads: a CPU without its level would die of SIGILL
+
+from pead.config import PeadConfig  # noqa: E402
+from pead.envs import AssemblyEnv, AssemblyVecEnv  # noqa: E402
+from pead.errors import ActionError, ClosedError, ConfigError, PeadError, ResetNeeded, SimulationError  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -54,23 +54,42 @@ impl ContactFilter {
         self.prev_angvel = b.angvel();
     }
 
-    /// (velocity, increase of velocity over the last step) of `h`'s material point at `p`, m/s.
-    fn point_motion(
-        &self,
-        bodies: &RigidBodySet,
-        h: Option<RigidBodyHandle>,
-        p: Vector,
-    ) -> (Vector, Vector) {
-        let Some(b) = h.and_then(|h| bodies.get(h)) else {
+    /// The motion of body `h` that the filter reads, looked up once per manifold.
+    fn motion(&self, bodies: &RigidBodySet, h: Option<RigidBodyHandle>) -> Option<BodyMotion> {
+        let b = h.and_then(|h| bodies.get(h))?;
+        let tracked = h == Some(self.body);
+        Some(BodyMotion {
+            linvel: b.linvel(),
+            angvel: b.angvel(),
+            com: b.center_of_mass(),
+            prev: tracked.then_some((self.prev_linvel, self.prev_angvel)),
+        })
+    }
+}
+
+/// A body's velocities and centre of mass, and for the tracked body its velocities at the start
+/// of the previous step.
+#[derive(Debug, Clone, Copy)]
+struct BodyMotion {
+    linvel: Vector,
+    angvel: Vector,
+    com: Vector,
+    prev: Option<(Vector, Vector)>,
+}
+
+impl BodyMotion {
+    /// (velocity, increase of velocity over the last step) of the material point at `p`, m/s;
+    /// the same arithmetic as `RigidBody::velocity_at_point`.
+    fn at(m: Option<&Self>, p: Vector) -> (Vector, Vector) {
+        let Some(m) = m else {
             return (Vector::ZERO, Vector::ZERO);
         };
-        let v = b.velocity_at_point(p);
-        if h != Some(self.body) {
-            return (v, Vector::ZERO);
+        let r = p - m.com;
+        let v = m.linvel + m.angvel.cross(r);
+        match m.prev {
+            None => (v, Vector::ZERO),
+            Some((lin, ang)) => (v, v - (lin + ang.cross(r))),
         }
-        let r = p - b.center_of_mass();
-        let prev = self.prev_linvel + self.prev_angvel.cross(r);
-        (v, v - prev)
     }
 }
 
@@ -80,11 +99,12 @@ impl PhysicsHooks for ContactFilter {
         let Some(m) = ctx.rigid_mut() else { return };
         let n = *m.normal;
         let reach = real(VELOCITY_FACTOR) * self.dt_s;
+        let (m1, m2) = (self.motion(bodies, b1), self.motion(bodies, b2));
         m.solver_contacts.retain(|c| {
             // Inside the hook the anchors are world points; the gap (p2 − p1)·n closes at
             // (v1 − v2)·n.
-            let (v1, dv1) = self.point_motion(bodies, b1, c.anchor1);
-            let (v2, dv2) = self.point_motion(bodies, b2, c.anchor2);
+            let (v1, dv1) = BodyMotion::at(m1.as_ref(), c.anchor1);
+            let (v2, dv2) = BodyMotion::at(m2.as_ref(), c.anchor2);
             let approach = (v1 - v2).dot(n) + (dv1 - dv2).dot(n).max(0.0);
             c.dist <= self.gap_m + reach * approach.max(0.0)
         });
