@@ -331,12 +331,15 @@ def _reproduce_targets(args: argparse.Namespace) -> int:
     for t in targets:
         results, entry = _timed_sweep(args, t.path, where, None)
         failed += sum("error" in r for r in results)
-        # Each target's own wall time, for the report, beside the others'.
+        # Each target's own wall time, for the report, beside the others'. A re-launch that trains
+        # nothing (every run finished, e.g. restored from --archive to rebuild the report) keeps
+        # the time of the launch that trained them.
         study = json.loads(store.read_text("study.json")) if store.exists("study.json") else {}
         workers = _workers(args, t.runs)
-        done = study.get("targets", {}) | {t.name: {**entry, "workers": workers,
-                                                   "est_min": round(t.minutes(workers), 1)}}
-        store.write_text("study.json", json.dumps({"targets": done}, indent=2))
+        kept = study.get("targets", {})
+        if entry["ran"] or t.name not in kept:
+            kept = kept | {t.name: {**entry, "workers": workers, "est_min": round(t.minutes(workers), 1)}}
+        store.write_text("study.json", json.dumps({"targets": kept}, indent=2))
         print(f"target {t.name}: {len(results)} runs in {entry['wall_min']:.1f} min")
         if args.archive:
             print(f"archive {args.archive}: {archive(where, args.archive)} runs added")
@@ -403,7 +406,7 @@ def _tune(args: argparse.Namespace) -> int:
     spec = TuneSpec(args.algo, out, args.budget, args.episodes, args.mode, args.extend_at, args.preset, args.env,
                     seeds, args.eval_episodes, args.num_envs, args.threads, args.report_every, args.storage,
                     args.study_name, workers, args.seed, args.engine, args.address or "", args.trial_storage,
-                    args.start_from).check()
+                    args.start_from, tuple(args.also_try)).check()
     _writable(out, "--out", directory=True)
     res = tune(spec, args.write_profile)
     return 0 if res.best_number is not None else 1
@@ -506,6 +509,9 @@ def main(argv: list[str] | None = None) -> int:
     tu.add_argument("--start-from", default="", choices=["", "paper", "tuned"],
                     help="a new study's first trial is this profile of the learner: paper (its paper values, "
                          "a baseline trial) or tuned (its committed tuned profile)")
+    tu.add_argument("--also-try", action="append", default=[], metavar="KEY=VALUE,...",
+                    help="a new study then queues this variant of that profile (of the paper profile without "
+                         "--start-from), e.g. invert_gradients=true; repeat for several")
     tu.add_argument("--env", default="", help="env config overrides, key=value,... (see `pead config`)")
     tu.add_argument("--seeds", default="100,101", help="run seeds of each trial, one run each (default: 100,101)")
     tu.add_argument("--eval-episodes", type=int, default=20,

@@ -79,7 +79,7 @@ def test_each_target_fits_an_hour_on_two_cores_and_no_run_is_in_two(shipped):
         assert t.minutes(workers=2) <= 60, f"{name}: {t.minutes(2):.0f} min on 2 cores"
         for r in t.runs:
             assert seen.setdefault(r.name, name) == name, f"{r.name} in {seen[r.name]} and {name}"
-    assert len(seen) == 633
+    assert len(seen) == 648
 
 
 def test_the_estimate_hands_runs_to_the_first_free_worker():
@@ -95,7 +95,7 @@ def test_reproduce_lists_the_targets_and_one_targets_runs(shipped, tmp_path, mon
     out = capsys.readouterr().out.splitlines()
     table = {line.split()[0]: line.split()[1:4] for line in out[1:-1]}
     assert table["paper-ddpg"] == ["60", "0", "30.0"] and table["paper-ppo-faithful"] == ["30", "0", "33.8"]
-    assert table["all"] == ["633", "0", "582.8"] and set(table) == {*TARGETS, "all"}
+    assert table["all"] == ["648", "0", "593.2"] and set(table) == {*TARGETS, "all"}
     assert main(["reproduce", "--target", "paper-ppo-faithful", "--dry-run", "--workers", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 31 and lines[0].startswith("ppo-3d-paper-s0")
@@ -157,6 +157,11 @@ def test_a_target_runs_into_the_study_storage_and_reports_it(tmp_path, monkeypat
     assert not (tmp_path / "runs").exists()
     assert main(["reproduce", "--target", "tiny", "--storage", store, "--dry-run"]) == 0
     assert "target tiny: 1 runs (1 finished)" in capsys.readouterr().out
+    # Launched again with every run finished (to rebuild the report), it keeps the wall time of
+    # the launch that trained them.
+    assert main(["reproduce", "--target", "tiny", "--storage", store, "--workers", "1"]) == 0
+    assert "target tiny: 0 runs in " in capsys.readouterr().out
+    assert json.loads((tmp_path / "store" / "study.json").read_text())["targets"]["tiny"] == study["targets"]["tiny"]
 
 
 def test_every_archived_run_is_one_a_target_still_asks_for(shipped):

@@ -278,6 +278,32 @@ def test_a_search_started_from_the_paper_profile_tries_the_papers_values_first(t
     assert study.trials[0].user_attrs["start_from"] == "paper"
 
 
+def test_a_search_queues_its_also_try_variants_right_after_the_start_profile(tmp_path):
+    out = tmp_path / "tune"
+    variant = "invert_gradients=true,noise_std=0.1"
+    assert main(["tune", *TINY, "--budget", "2", "--start-from", "paper", "--also-try", variant,
+                 "--out", str(out)]) == 0
+    trials = _study(out).trials
+    paper = {k: getattr(ALGOS["ddpg"].profile("paper"), k) for k in SPACES["ddpg"]}
+    assert trials[0].params == paper
+    assert trials[1].params == {**paper, "invert_gradients": True, "noise_std": 0.1}
+    assert trials[1].user_attrs["also_try"] == variant
+    assert json.loads((out / "tune.json").read_text())["study"] == STUDY
+
+
+@pytest.mark.parametrize("variant, culprit", [
+    ("no_such_knob=1", "`no_such_knob` is not a hyperparameter"),
+    ("batch_size=48", "batch_size = 48 is outside the search space (32, 64, 128, 256)"),
+    ("noise_std=5", "noise_std = 5 is outside the search space (0.02 to 0.4)"),
+    ("invert_gradients=maybe", "invert_gradients = maybe is outside"),
+])
+def test_also_try_refuses_a_key_outside_the_space_or_a_value_outside_its_range(capsys, variant, culprit):
+    with pytest.raises(SystemExit) as e:
+        main(["tune", "--algo", "ddpg", "--also-try", variant])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.count("\n") == 1 and culprit in err, err
+
+
 def test_tune_refuses_an_unknown_plant_a_repeated_one_or_a_start_without_a_profile(capsys):
     for argv, culprit in ((["--preset", "paper,nope"], "nope"), (["--preset", "paper,paper"], "--preset"),
                           (["--start-from", "tuned"], "no tuned profile")):

@@ -203,6 +203,37 @@ def suggest(trial: Any, space: dict[str, Param]) -> dict[str, Any]:
     return values
 
 
+def parse_overrides(text: str, space: dict[str, Param]) -> dict[str, Any]:
+    """``key=value,...`` as values of ``space``'s hyperparameters; a key outside the space or a
+    value outside its range is a ``ConfigError`` naming it."""
+    out: dict[str, Any] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        key, eq, raw = item.partition("=")
+        key, raw = key.strip(), raw.strip()
+        if not eq or key not in space:
+            raise ConfigError(f"--also-try {text}: `{key}` is not a hyperparameter of the search space "
+                              f"(use one of {', '.join(sorted(space))})")
+        p = space[key]
+        try:
+            if isinstance(p, Choice):
+                value = next(o for o in p.options if str(o).lower() == raw.lower())
+            elif isinstance(p, IntRange):
+                value = int(raw)
+                if not p.low <= value <= p.high:
+                    raise ValueError
+            else:
+                value = float(raw)
+                if not p.low <= value <= p.high:
+                    raise ValueError
+        except (StopIteration, ValueError):
+            allowed = (", ".join(map(str, p.options)) if isinstance(p, Choice) else f"{p.low} to {p.high}")
+            raise ConfigError(f"--also-try {text}: {key} = {raw} is outside the search space ({allowed})") from None
+        out[key] = value
+    if not out:
+        raise ConfigError(f"--also-try {text!r}: give key=value,...")
+    return out
+
+
 def space_of(algo: str) -> dict[str, Param]:
     """``SPACES[algo]``; a learner without one is a ``ConfigError``."""
     if algo not in ALGOS:
@@ -260,6 +291,9 @@ class TuneSpec:
     start_from: str = ""
     """A profile to try first: "tuned" (a search that continues from the committed profile) or
     "paper" (the paper's values, so the search has them as a baseline trial)."""
+    also_try: tuple[str, ...] = ()
+    """Trials a new study queues next, each "key=value,..." over the ``start_from`` profile (the
+    paper profile without one): hand-picked variants that TPE's first draws would rarely hit."""
 
     @property
     def name(self) -> str:
@@ -295,7 +329,19 @@ class TuneSpec:
                 "extend_at": self.train_config(0, "").extend_at, "preset": self.preset, "env": self.env,
                 "seeds": list(self.seeds), "eval_episodes": self.eval_episodes, "num_envs": self.num_envs,
                 "value": VALUE, "start_from": self.start_from,
-                "space": {k: repr(v) for k, v in space_of(self.algo).items()}}
+                "space": {k: repr(v) for k, v in space_of(self.algo).items()},
+                # Only when given, so that studies started before the option still resume.
+                **({"also_try": list(self.also_try)} if self.also_try else {})}
+
+    def queued(self) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+        """(values, user attrs) of the trials a new study queues before TPE draws: the
+        ``start_from`` profile, then each ``also_try`` variant of it."""
+        space = space_of(self.algo)
+        base = ALGOS[self.algo].profile(self.start_from or "paper")
+        values = {k: getattr(base, k) for k in space}
+        out = [(values, {"start_from": self.start_from})] if self.start_from else []
+        out += [({**values, **parse_overrides(text, space)}, {"also_try": text}) for text in self.also_try]
+        return out
 
     def check(self) -> TuneSpec:
         """A ``ConfigError`` naming the first setting that cannot work; returns ``self``."""
@@ -316,6 +362,7 @@ class TuneSpec:
             raise ConfigError(f"--start-from {self.start_from}: use paper or tuned (or leave it out)")
         if self.start_from:
             ALGOS[self.algo].profile(self.start_from)  # a ConfigError if the learner has no tuned one yet
+        self.queued()  # a ConfigError naming a bad --also-try key or value
         if self.engine not in ("local", "ray"):
             raise ConfigError(f"--engine {self.engine}: use local or ray")
         if self.engine == "local" and (self.trial_storage or self.address):
@@ -333,6 +380,8 @@ class TuneSpec:
             args += ["--env", self.env]
         if self.start_from:
             args += ["--start-from", self.start_from]
+        for text in self.also_try:
+            args += ["--also-try", text]
         return shlex.join(args)
 
 
@@ -550,10 +599,9 @@ def open_study(spec: TuneSpec) -> Any:
         raise ConfigError(f"study {spec.name} in {url} was started with {key} = {saved.get(key)!r}, not "
                           f"{objective[key]!r}: resume it with its own settings, or use another --study-name")
     marker.write_text(json.dumps({"study": spec.name, "storage": url}, indent=2))
-    if spec.start_from and not study.trials:
-        first = ALGOS[spec.algo].profile(spec.start_from)
-        study.enqueue_trial({k: getattr(first, k) for k in space_of(spec.algo)},
-                            user_attrs={"start_from": spec.start_from})
+    if not study.trials:
+        for values, attrs in spec.queued():
+            study.enqueue_trial(values, user_attrs=attrs)
     # Seeded by the study's length too, so a resumed search does not redraw the first trials.
     study.sampler = optuna.samplers.TPESampler(seed=spec.seed + len(study.trials), constant_liar=True)
     study.pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=spec.episodes // 3)
