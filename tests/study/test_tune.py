@@ -17,6 +17,7 @@ import pytest
 
 from pead.agents import ALGOS, registry
 from pead.cli import main
+from pead.errors import ConfigError
 from pead.learn.rundir import RunDir
 from pead.learn.settings import (TRAIN_SEED_STRIDE, TUNE_SEED_STRIDE, held_out_seed, train_env_seeds,
                                  tuning_seeds)
@@ -289,6 +290,9 @@ def test_a_search_queues_its_also_try_variants_right_after_the_start_profile(tmp
     assert trials[1].params == {**paper, "invert_gradients": True, "noise_std": 0.1}
     assert trials[1].user_attrs["also_try"] == variant
     assert json.loads((out / "tune.json").read_text())["study"] == STUDY
+    # Resumed without the variant, it is another search: refused by name, not re-queued.
+    with pytest.raises(ConfigError, match="started with also_try"):
+        open_study(TuneSpec("ddpg", str(out), 2, 2, "3d", "", "paper", "", (0,), 2, 2, 1, start_from="paper"))
 
 
 @pytest.mark.parametrize("variant, culprit", [

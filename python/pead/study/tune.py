@@ -595,9 +595,9 @@ def open_study(spec: TuneSpec) -> Any:
     if saved is None:
         study.set_user_attr("objective", objective)
     elif saved != objective:
-        key = next(k for k in objective if saved.get(k) != objective[k])
+        key = next(k for k in (*objective, *saved) if saved.get(k) != objective.get(k))
         raise ConfigError(f"study {spec.name} in {url} was started with {key} = {saved.get(key)!r}, not "
-                          f"{objective[key]!r}: resume it with its own settings, or use another --study-name")
+                          f"{objective.get(key)!r}: resume it with its own settings, or use another --study-name")
     marker.write_text(json.dumps({"study": spec.name, "storage": url}, indent=2))
     if not study.trials:
         for values, attrs in spec.queued():
