@@ -118,3 +118,13 @@ def test_a_three_percent_force_drop_within_seed_noise_is_a_tie_not_holds():
     trained, fixed = [11.0, 11.6, 10.9, 11.5, 10.7], [11.46] * 5
     test = paired(trained, fixed, -1)
     assert test.diff > 0 and test.verdict == "tie (within noise)"
+
+
+def test_a_task_labelled_by_many_hyperparameters_gets_a_short_unique_file_name():
+    # A study holding a profile since retuned labels its runs by every hyperparameter: the
+    # corner plot's file name must still be writable (it was over 255 bytes) and tell them apart.
+    many = ",".join(f"ddpg.knob_{i}=0.{i}23456789012345" for i in range(12))
+    a, b = Task("cell-rigid-grasp", "", many), Task("cell-rigid-grasp", "", many + ",ddpg.tau=0.01")
+    assert len(a.slug) <= 80 and len(b.slug) <= 80 and a.slug != b.slug
+    assert a.slug.startswith("cell-rigid-grasp_ddpg.knob_0")
+    assert Task("paper", "", "ddpg.noise_std=0.1").slug == "paper_ddpg.noise_std_0.1_"

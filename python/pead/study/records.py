@@ -4,6 +4,7 @@ directory's (``pead.learn.rundir``)."""
 
 from __future__ import annotations
 
+import hashlib
 import re
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -14,6 +15,10 @@ from pead.agents import ALGOS
 from pead.errors import ConfigError
 from pead.learn.rundir import RunSummary, non_default
 from pead.learn.settings import TrainConfig
+
+
+#: Longest file-name part a task's label becomes (``Task.slug``).
+SLUG_MAX = 80
 
 
 class Task(NamedTuple):
@@ -51,8 +56,14 @@ class Task(NamedTuple):
 
     @property
     def slug(self) -> str:
-        """The label as a file-name part."""
-        return re.sub(r"[^A-Za-z0-9.+-]+", "_", self.label)
+        """The label as a file-name part: a label that lists many hyperparameters is cut, and a
+        hash of the whole label keeps it unique, so the name stays far below the file systems'
+        255 bytes."""
+        slug = re.sub(r"[^A-Za-z0-9.+-]+", "_", self.label)
+        if len(slug) <= SLUG_MAX:
+            return slug
+        digest = hashlib.sha1(self.label.encode()).hexdigest()[:8]
+        return f"{slug[:SLUG_MAX - 9]}_{digest}"
 
     def config(self) -> Any:
         """The task's ``PeadConfig``."""
