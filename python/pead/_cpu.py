@@ -15,11 +15,8 @@ LEVEL_FILE = Path(__file__).with_name("_native.level")
 
 #: The /proc/cpuinfo flags of each level's features above the portable x86-64 (v2's SSE4 etc.
 #: are left out: a v3 CPU has them).
-FLAGS = {
-    "x86-64-v3": ("avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "movbe"),
-    "x86-64-v4": ("avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "movbe",
-                  "avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"),
-}
+_V3 = ("avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "movbe")
+FLAGS = {"x86-64-v3": _V3, "x86-64-v4": (*_V3, "avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl")}
 
 REBUILD = "rebuild it on this machine with `bash scripts/setup.sh` (or `PEAD_TARGET_CPU= bash scripts/setup.sh` for a build that runs on any x86-64)"
 
