@@ -10,6 +10,7 @@ import torch
 
 from pead import agents
 from pead.agents import ddpg, nets, td3
+from pead.errors import ConfigError
 
 from offpolicy_cases import FAST, Chain, fill_buffer, random_inputs
 
@@ -82,3 +83,33 @@ def test_on_the_linear_head_action_l2_pulls_the_action_itself_toward_zero():
     for _ in range(50):
         agent._actor_step(x)
     assert float(agent.actor(x).abs().mean()) < 0.5 * before
+
+
+def test_a_wider_box_keeps_a_push_at_the_bound_and_reads_the_critic_there():
+    """``invert_box`` 1.25: a critic that rewards a large first action drives the actor past the
+    env's bound, toward 1.25 × 0.8 = 1.0, where box 1 stops at 0.8; the critic is read at the
+    clipped action, so a critic that is flat past the bound (Q = 50·clip(a₀)) still pushes."""
+    x = random_inputs(PAPER.dim)[0].float()
+    ends = {}
+    for box in (1.0, 1.25):
+        agent = _agent(invert_gradients=True, invert_box=box)
+        for p in agent.critic.parameters():
+            p.requires_grad_(False)
+        seen = []
+        agent.critic.forward = lambda obs, act, seen=seen: (seen.append(float(act[:, 0].abs().max())), 50.0 * act[:, :1])[1]
+        for _ in range(300):
+            agent._actor_step(x)
+        with torch.no_grad():
+            ends[box] = float(agent.actor(x)[:, 0].mean())
+        if box > 1:
+            assert max(seen) <= 0.8 + 1e-6, "past the bound the critic is read at the bound"
+    assert abs(ends[1.0] - 0.8) < 0.05
+    assert 0.85 < ends[1.25] < 1.05, ends
+    # The env applies the bound: exploration's actions stay inside it.
+    assert np.abs(agent.act(x.numpy(), explore=True)).max() <= 0.8
+
+
+@pytest.mark.parametrize("name", ["ddpg", "td3"])
+def test_a_box_narrower_than_the_bound_is_refused_by_name(name):
+    with pytest.raises(ConfigError, match=f"{name}.invert_box"):
+        agents.get(name).config({"invert_box": 0.9})

@@ -76,6 +76,12 @@ class DDPGConfig:
     back). A tanh head saturates: once |pre-tanh| > 2 its gradient is 14× weaker and the policy
     freezes at a corner of the box. Here the pull toward a bound fades as it nears it while a
     pull back keeps its strength, so a policy never freezes (beyond the paper)."""
+    invert_box: float = 1.0
+    """With ``invert_gradients``, the box the inverted gradients push within, as a multiple of
+    the env's bound (≥ 1). At 1 a push toward a bound fades to nothing at it; at 1.25 it keeps
+    (1.25 − 1)/(2·1.25) = 10 % of its strength there, so a policy whose best is the edge of the
+    box (the cited cell's rotation gains) can reach it, the env clipping the rest. Past the bound
+    the critic is read at the bound (beyond the paper)."""
 
     anchor: float = 0.0
     """After a PEAD extension, the weight of a trust region that holds the actor near the
@@ -93,6 +99,8 @@ class DDPGConfig:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: ddpg.anchor_space = {self.anchor_space!r} (use all or outside)")
+        if self.invert_box < 1:
+            raise ConfigError(f"invalid config: ddpg.invert_box = {self.invert_box} (must be at least 1)")
         if self.extend_adam not in ("fresh", "carry"):
             raise ConfigError(f"invalid config: ddpg.extend_adam = {self.extend_adam!r} (use fresh or carry)")
 
@@ -185,7 +193,7 @@ class DDPGAgent:
 
         l2 = self.cfg.action_l2 * z.pow(2).mean() if self.cfg.action_l2 > 0 else None
         self.actor_opt.zero_grad()
-        pi_loss = actor_backward(loss_at, a_pi, self.bound, self.cfg.invert_gradients, l2)
+        pi_loss = actor_backward(loss_at, a_pi, self.bound, self.cfg.invert_gradients, l2, self.cfg.invert_box)
         self.actor_opt.step()
         return pi_loss
 

@@ -76,18 +76,24 @@ def invert_gradients(g: torch.Tensor, a: torch.Tensor, bound: float) -> torch.Te
 
 
 def actor_backward(loss_at: Callable[[torch.Tensor], torch.Tensor], a_pi: torch.Tensor, bound: float,
-                   invert: bool, extra: torch.Tensor | None = None) -> torch.Tensor:
+                   invert: bool, extra: torch.Tensor | None = None, box: float = 1.0) -> torch.Tensor:
     """Backpropagates an off-policy actor's loss ``loss_at(a)`` (plus ``extra``) at its actions
     ``a_pi``; with ``invert`` the loss is taken at the detached actions and its action gradient
-    goes back through the actor inverted (``invert_gradients``). Returns the detached loss."""
+    goes back through the actor inverted (``invert_gradients``) toward ``box`` × ``bound``.
+    Returns the detached loss."""
     if not invert:
         loss = loss_at(a_pi) if extra is None else loss_at(a_pi) + extra
         loss.backward()
         return loss.detach()
-    a_in = a_pi.detach().requires_grad_(True)
+    a_in = a_pi.detach()
+    if box != 1.0:
+        # A policy past the env's bound is applied at the bound, so the critic is read there
+        # (where its data are), not extrapolated; box 1 keeps Hausknecht & Stone's own rule.
+        a_in = a_in.clamp(-bound, bound)
+    a_in.requires_grad_(True)
     loss = loss_at(a_in)
     (g,) = torch.autograd.grad(loss, a_in)
     # The surrogate's gradient is Jᵀ·(inverted g), plus ``extra``'s own, uninverted.
-    surrogate = (a_pi * invert_gradients(g, a_pi.detach(), bound)).sum()
+    surrogate = (a_pi * invert_gradients(g, a_pi.detach(), box * bound)).sum()
     (surrogate if extra is None else surrogate + extra).backward()
     return loss.detach() if extra is None else (loss + extra).detach()

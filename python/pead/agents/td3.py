@@ -77,6 +77,8 @@ class TD3Config:
     invert_gradients: bool = False
     """A linear actor head with inverted action gradients instead of the tanh head
     (``pead.agents.ddpg.DDPGConfig.invert_gradients``; beyond the paper)."""
+    invert_box: float = 1.0
+    """The box the inverted gradients push within, × the bound (``pead.agents.ddpg.DDPGConfig.invert_box``)."""
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as the paper and cleanrl do);
     False explores with the untrained actor plus noise instead."""
@@ -86,6 +88,8 @@ class TD3Config:
             raise ConfigError(f"invalid config: td3.noise_rho = {self.noise_rho} (must be in [0, 1))")
         if self.anchor < 0:
             raise ConfigError(f"invalid config: td3.anchor = {self.anchor} (must be at least 0)")
+        if self.invert_box < 1:
+            raise ConfigError(f"invalid config: td3.invert_box = {self.invert_box} (must be at least 1)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: td3.anchor_space = {self.anchor_space!r} (use all or outside)")
 
@@ -166,7 +170,8 @@ class TD3Agent:
                     return -q.mean() + self.anchor.penalty(obs, a, q)
 
                 self.actor_opt.zero_grad()
-                out["losses/actor_loss"] = actor_backward(loss_at, self.actor(obs), self.bound, self.cfg.invert_gradients)
+                out["losses/actor_loss"] = actor_backward(loss_at, self.actor(obs), self.bound,
+                                                              self.cfg.invert_gradients, box=self.cfg.invert_box)
                 self.actor_opt.step()
             with torch.no_grad():
                 torch._foreach_lerp_(list(self.actor_target.parameters()), list(self.actor.parameters()), self.cfg.tau)

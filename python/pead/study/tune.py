@@ -114,6 +114,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "anchor": Choice((0.0, 0.4, 2.0)),
         "anchor_space": Choice(("all", "outside")),
         "invert_gradients": Choice((False, True)),
+        "invert_box": Choice((1.0, 1.25, 1.5)),
     },
     "td3": {
         "actor_lr": LogUniform(3e-5, 3e-3),
@@ -129,6 +130,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "anchor": Choice((0.0, 0.4, 2.0)),
         "anchor_space": Choice(("all", "outside")),
         "invert_gradients": Choice((False, True)),
+        "invert_box": Choice((1.0, 1.25, 1.5)),
     },
     "sac": {
         "actor_lr": LogUniform(3e-5, 3e-3),
