@@ -221,16 +221,18 @@ def test_only_trials_whose_driver_is_gone_are_failed_and_queued_again(tmp_path, 
 def test_a_trial_below_the_median_training_reward_is_pruned_and_its_runs_stopped(tmp_path, capsys):
     out = tmp_path / "tune"
     # On paper-edge, whose early rewards spread widely between hyperparameters: some trial falls
-    # below the median at a report before its last episode (pinned by the seeded sampler).
-    argv = ["tune", *TINY, "--episodes", "8", "--mode", "pead", "--report-every", "2", "--budget", "7",
+    # below the median at a report well before its last episode (pinned by the seeded sampler:
+    # at episode 6 of 12, so its run still has half its episodes to go when the driver stops it;
+    # with 8 episodes the prune came at 6 of 8, and a driver that polled late found the run done).
+    argv = ["tune", *TINY, "--episodes", "12", "--mode", "pead", "--report-every", "2", "--budget", "7",
             "--preset", "paper-edge"]
     assert main([*argv, "--out", str(out)]) == 0
-    study = optuna.load_study(study_name="ddpg-paper-edge-pead-8ep", storage=f"sqlite:///{out / 'tune.db'}")
+    study = optuna.load_study(study_name="ddpg-paper-edge-pead-12ep", storage=f"sqlite:///{out / 'tune.db'}")
     pruned = [t for t in study.trials if t.state == optuna.trial.TrialState.PRUNED]
     assert pruned and len(study.trials) == 7
     assert f"{7 - len(pruned)} complete, {len(pruned)} pruned" in capsys.readouterr().out
-    for t in pruned:  # pruned at a report before its last episode
-        assert max(t.intermediate_values) < 8
+    for t in pruned:  # pruned at least 4 episodes before its run's end
+        assert max(t.intermediate_values) <= 8
     # A run still training at the prune is stopped there, never finished or scored. One that
     # ended between two polls (0.5 s; these runs are short, and on a loaded machine the driver
     # polls late) keeps its summary: which of the two happens is timing, so both are pinned.
