@@ -95,8 +95,13 @@ def test_a_wider_box_keeps_a_push_at_the_bound_and_reads_the_critic_there():
         agent = _agent(invert_gradients=True, invert_box=box)
         for p in agent.critic.parameters():
             p.requires_grad_(False)
-        seen = []
-        agent.critic.forward = lambda obs, act, seen=seen: (seen.append(float(act[:, 0].abs().max())), 50.0 * act[:, :1])[1]
+        seen: list[float] = []
+
+        def q(obs, act, seen=seen):
+            seen.append(float(act[:, 0].abs().max()))  # where the actor step reads the critic
+            return 50.0 * act[:, :1]
+
+        agent.critic.forward = q
         for _ in range(300):
             agent._actor_step(x)
         with torch.no_grad():
