@@ -32,6 +32,10 @@ BEST_6D = {"paper": [-0.722, -0.327, -0.800, 0.506, 0.800, 0.800],
            "hard": [0.300, 0.350, 0.300, 0.800, 0.800, -0.400]}
 
 
+#: The paper's budget per learner; a run of another length says so in its group's label.
+PAPER_EPISODES = {"ppo": 1200, "ars": 1200}
+
+
 def groups_of(roots: list[str]) -> dict[tuple, list[dict]]:
     """(algo, profile, preset, group label) → the summaries of its runs, each with its directory."""
     groups: dict[tuple, list[dict]] = collections.defaultdict(list)
@@ -43,7 +47,13 @@ def groups_of(roots: list[str]) -> dict[tuple, list[dict]]:
             mode = t["mode"] if t["mode"] != "pead" else f"pead @{t['extend_at']}"
             # What the run changed on top of its profile names its group.
             base = asdict(agents.get(d["algo"]).profile(t.get("profile", "paper")))
-            extra = ", ".join(f"{k} {v}" for k, v in sorted(d["hyper"].items()) if base.get(k) != v)
+            # The whole config (config.json), not summary.json's "hyper": that holds only what
+            # differs from the dataclass's defaults, so a run that set a profile's key back to
+            # its default would be labelled as the profile.
+            full = json.loads((f.parent / "config.json").read_text()).get(d["algo"], d["hyper"])
+            extra = ", ".join(f"{k} {v}" for k, v in sorted(full.items()) if k in base and base[k] != v)
+            if t["episodes"] != PAPER_EPISODES.get(d["algo"], 300):
+                extra = ", ".join(filter(None, [f"{t['episodes']} episodes", extra]))
             groups[(d["algo"], t.get("profile", ""), t["preset"], mode + (f" ({extra})" if extra else ""))].append(d)
     return groups
 

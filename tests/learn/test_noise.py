@@ -72,3 +72,51 @@ def test_white_noise_draws_nothing_from_the_noise_stream():
     noise.step(np.array([0, 1]))
     noise.redraw(range(4), 6)
     assert noise.theta is None and noise.state_dict() is None and rng.bit_generator.state == state
+
+
+def test_keep_draws_what_split_draws_until_the_extension():
+    a = Correlated(0.0, np.random.default_rng(3), "keep")
+    b = Correlated(0.0, np.random.default_rng(3))
+    for _ in range(3):
+        np.testing.assert_array_equal(a.draw(0.1, 0.2, (4, 3)), b.draw(0.1, 0.2, (4, 3)))
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.8])
+def test_keep_goes_on_with_the_reduced_noise_and_adds_the_same_sigma_outside_the_old_space(rho):
+    """For the paper's F: α, β, γ get the 3-D draw copied (covariance σ² between them, where
+    "split" gives 0) plus σ² in the two directions outside the old space that keep their mean
+    (σ²·(I − 𝟙𝟙ᵀ/3) on the block): variance 5/3 σ², covariance 2/3 σ² between slots."""
+    f, ext = StagePlan.parse("pead", "3d,6d", "1").step_mapping(0)
+    noise = Correlated(rho, np.random.default_rng(4), "keep")
+    noise.draw(0.0, 1.0, (8, 3))
+    noise.extend(ext)
+    std = 0.3
+    x = np.concatenate([noise.draw(0.0, std, (8, 6)) for _ in range(6000)]) / std
+    cov = np.cov(x.T)
+    rot = cov[3:, 3:]
+    np.testing.assert_allclose(np.diag(rot), 5 / 3, rtol=0.06)
+    np.testing.assert_allclose(rot[np.triu_indices(3, 1)], 2 / 3, atol=0.06)
+    np.testing.assert_allclose(cov[:2, :2], [[1.5, 0.5], [0.5, 1.5]], atol=0.07)
+    np.testing.assert_allclose(cov[2, 2], 1.0, rtol=0.06)
+    # Along the tied direction (the mean of α, β, γ) the variance is the 3-D noise's, σ²:
+    tied = x[:, 3:].mean(axis=1)
+    assert tied.var() == pytest.approx(1.0, rel=0.06)
+    split = Correlated(rho, np.random.default_rng(4))
+    split.draw(0.0, 1.0, (8, 3))
+    split.extend(ext)
+    y = np.concatenate([split.draw(0.0, 1.0, (8, 6)) for _ in range(6000)])
+    assert y[:, 3:].mean(axis=1).var() == pytest.approx(1 / 3, rel=0.06)
+
+
+def test_keep_after_two_extensions_keeps_every_earlier_space_and_survives_a_checkpoint():
+    plan = StagePlan.parse("pead", "1d,3d,6d", "1,2")
+    a = Correlated(0.7, np.random.default_rng(6), "keep")
+    a.draw(0.0, 1.0, (2, 1))
+    for k, dim in enumerate((3, 6)):
+        a.extend(plan.step_mapping(k)[1])
+        a.draw(0.0, 1.0, (2, dim))
+    assert [m.shape for m in a.terms] == [(1, 6), (3, 6), (6, 6)]
+    b = Correlated(0.7, np.random.default_rng(6), "keep")
+    b.load_state_dict(a.state_dict())
+    b.rng.bit_generator.state = a.rng.bit_generator.state
+    np.testing.assert_array_equal(b.draw(0.0, 0.2, (2, 6)), a.draw(0.0, 0.2, (2, 6)))

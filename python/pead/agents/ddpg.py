@@ -91,6 +91,12 @@ class DDPGConfig:
     """Which directions the anchor holds: "all", or "outside", only those the old space cannot
     express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
     exploration noise (beyond the paper)."""
+    extend_noise: str = "split"
+    """The exploration noise after a PEAD extension: "split" (as before) draws every full
+    dimension on its own, so a tied direction (α = β = γ) keeps 1/3 of the variance it was
+    explored with; "keep" goes on with the reduced space's noise copied through E and adds
+    noise of the same σ outside the old space (``pead.learn.noise.Correlated``; beyond the
+    paper)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.noise_rho < 1:
@@ -99,6 +105,8 @@ class DDPGConfig:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: ddpg.anchor_space = {self.anchor_space!r} (use all or outside)")
+        if self.extend_noise not in ("split", "keep"):
+            raise ConfigError(f"invalid config: ddpg.extend_noise = {self.extend_noise!r} (use split or keep)")
         if self.invert_box < 1:
             raise ConfigError(f"invalid config: ddpg.invert_box = {self.invert_box} (must be at least 1)")
         if self.extend_adam not in ("fresh", "carry"):
@@ -126,7 +134,7 @@ class DDPGAgent:
         self.noise_mean = np.full(act_dim, cfg.noise_mean)
         self.noise_std = np.full(act_dim, cfg.noise_std)
         self.rng = seeds.noise
-        self.noise = Correlated(cfg.noise_rho, self.rng)
+        self.noise = Correlated(cfg.noise_rho, self.rng, cfg.extend_noise)
         self.anchor = pead_extend.Anchor(cfg.anchor, space=cfg.anchor_space)
         self._make_optimizers()
 

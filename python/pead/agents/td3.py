@@ -74,6 +74,9 @@ class TD3Config:
     """Which directions the anchor holds: "all", or "outside", only those the old space cannot
     express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
     exploration noise (beyond the paper)."""
+    extend_noise: str = "split"
+    """The exploration noise after a PEAD extension: "split" or "keep"
+    (``pead.agents.ddpg.DDPGConfig.extend_noise``)."""
     invert_gradients: bool = False
     """A linear actor head with inverted action gradients instead of the tanh head
     (``pead.agents.ddpg.DDPGConfig.invert_gradients``; beyond the paper)."""
@@ -92,6 +95,8 @@ class TD3Config:
             raise ConfigError(f"invalid config: td3.invert_box = {self.invert_box} (must be at least 1)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: td3.anchor_space = {self.anchor_space!r} (use all or outside)")
+        if self.extend_noise not in ("split", "keep"):
+            raise ConfigError(f"invalid config: td3.extend_noise = {self.extend_noise!r} (use split or keep)")
 
 
 class TD3Agent:
@@ -112,7 +117,7 @@ class TD3Agent:
         self.smooth_std = np.full(act_dim, cfg.policy_noise * bound)
         self.smooth_clip = np.full(act_dim, cfg.noise_clip * bound)
         self.rng = seeds.noise
-        self.noise = Correlated(cfg.noise_rho, self.rng)
+        self.noise = Correlated(cfg.noise_rho, self.rng, cfg.extend_noise)
         self.updates = 0  # critic updates so far: the actor's delay counts them
         self.anchor = pead_extend.Anchor(cfg.anchor, space=cfg.anchor_space)
         self._make_optimizers()

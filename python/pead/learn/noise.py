@@ -16,43 +16,84 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from pead.learn import extend as pead_extend
 from pead.learn.run import rng_state, set_rng_state
 
 
 class Correlated:
-    """The unit AR(1) state behind the noise; ``draw`` scales it by each dimension's σ."""
+    """The unit AR(1) state behind the noise; ``draw`` scales it by each dimension's σ.
 
-    def __init__(self, rho: float, rng: np.random.Generator) -> None:
-        self.rho, self.rng = rho, rng
+    ``extend_mode`` says what a PEAD extension does to it. "split" (as before): every full
+    dimension draws its own noise from then on, so a reduced dimension copied into k slots (the
+    paper's α = β = γ) is explored along that tied direction with 1/k of the variance it had,
+    its slots now independent. "keep": the reduced space's noise goes on exactly as it was,
+    copied through E, and independent noise of the same σ is added in the directions the old
+    space cannot express (``pead.learn.extend.outside_projection``), so the extension adds
+    exploration where the policy is new and takes none away where it has learned (beyond the
+    paper)."""
+
+    def __init__(self, rho: float, rng: np.random.Generator, extend_mode: str = "split") -> None:
+        self.rho, self.rng, self.extend_mode = rho, rng, extend_mode
         self.state: np.ndarray | None = None
+        # "keep" after an extension: the noise is Σ_k z_k·M_k, z_k a unit AR(1) draw of
+        # M_k's row count; one term per space the run has been in (the first is the start's).
+        self.terms: list[np.ndarray] = []
+        self.term_states: list[np.ndarray | None] = []
+
+    def _unit(self, prev: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray:
+        z = self.rng.standard_normal(shape)
+        if self.rho == 0 or prev is None or prev.shape != shape:
+            return z  # started stationary: the first draw is already N(0, 1)
+        return self.rho * prev + np.sqrt(1.0 - self.rho**2) * z
 
     def draw(self, mean: np.ndarray | float, std: np.ndarray | float, shape: tuple[int, ...]) -> np.ndarray:
         """Noise of ``shape`` (envs × action dims) with the given mean and σ per dimension."""
+        if self.terms:
+            z = np.zeros(shape)
+            for k, m in enumerate(self.terms):
+                self.term_states[k] = u = self._unit(self.term_states[k], (shape[0], m.shape[0]))
+                z = z + u @ m
+            return mean + std * z
         if self.rho == 0:
             return self.rng.normal(mean, std, shape)
-        z = self.rng.standard_normal(shape)
-        if self.state is None or self.state.shape != shape:
-            self.state = z  # started stationary: the first draw is already N(0, 1)
-        else:
-            self.state = self.rho * self.state + np.sqrt(1.0 - self.rho**2) * z
+        self.state = self._unit(self.state, shape)
         return mean + std * self.state
 
     def extend(self, ext: np.ndarray) -> None:
         """Maps the state through E = pinv(F), each full dimension rescaled to unit variance:
         for the paper's F this copies each reduced dimension's state into its slots, so the
-        noise continues exactly as the 3-D noise would have, now free to split."""
+        noise continues exactly as the 3-D noise would have, now free to split ("split"); or
+        ("keep") maps each term of the noise through E the same way and adds one outside the old
+        space."""
+        e = np.asarray(ext, dtype=float)
+        norm = np.sqrt((e**2).sum(axis=0))
+        norm = np.where(norm > 0, norm, 1.0)
+        if self.extend_mode == "keep":
+            if not self.terms:
+                self.terms, self.term_states = [np.eye(e.shape[0])], [self.state]
+                self.state = None
+            self.terms = [m @ e / norm for m in self.terms] + [pead_extend.outside_projection(e)]
+            self.term_states.append(None)
+            return
         if self.state is not None:
-            e = np.asarray(ext)
-            norm = np.sqrt((e**2).sum(axis=0))
-            self.state = (self.state @ e) / np.where(norm > 0, norm, 1.0)
+            self.state = (self.state @ e) / norm
 
     def state_dict(self) -> dict[str, torch.Tensor]:
-        """The state under "noise_state", for the agent's checkpoint (empty before a draw)."""
-        return {"noise_state": torch.as_tensor(self.state)} if self.state is not None else {}
+        """The state under "noise_state" (and, after a "keep" extension, each term's matrix and
+        state under "noise_term_K" and "noise_state_K"), for the agent's checkpoint (empty
+        before a draw)."""
+        out = {"noise_state": torch.as_tensor(self.state)} if self.state is not None else {}
+        out.update({f"noise_term_{k}": torch.as_tensor(m) for k, m in enumerate(self.terms)})
+        out.update({f"noise_state_{k}": torch.as_tensor(s) for k, s in enumerate(self.term_states) if s is not None})
+        return out
 
     def load_state_dict(self, state: dict) -> None:
         """Restores ``state_dict()`` from an agent's checkpoint."""
         self.state = state["noise_state"].numpy().copy() if "noise_state" in state else None
+        n = sum(1 for key in state if key.startswith("noise_term_"))
+        self.terms = [state[f"noise_term_{k}"].numpy().copy() for k in range(n)]
+        self.term_states = [state[f"noise_state_{k}"].numpy().copy() if f"noise_state_{k}" in state else None
+                            for k in range(n)]
 
 
 class SdeNoise:
