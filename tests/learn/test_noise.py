@@ -120,3 +120,13 @@ def test_keep_after_two_extensions_keeps_every_earlier_space_and_survives_a_chec
     b.load_state_dict(a.state_dict())
     b.rng.bit_generator.state = a.rng.bit_generator.state
     np.testing.assert_array_equal(b.draw(0.0, 0.2, (2, 6)), a.draw(0.0, 0.2, (2, 6)))
+
+
+def test_inside_goes_on_with_the_reduced_noise_alone():
+    f, ext = StagePlan.parse("pead", "3d,6d", "1").step_mapping(0)
+    noise = Correlated(0.0, np.random.default_rng(7), "inside")
+    noise.extend(ext)
+    x = np.concatenate([noise.draw(0.0, 1.0, (8, 6)) for _ in range(200)])
+    np.testing.assert_array_equal(x[:, 3], x[:, 5])  # α = β = γ: nothing outside the old space
+    np.testing.assert_array_equal(x[:, 0], x[:, 1])
+    assert x[:, 3].std() == pytest.approx(1.0, rel=0.1)

@@ -91,12 +91,22 @@ class DDPGConfig:
     """Which directions the anchor holds: "all", or "outside", only those the old space cannot
     express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
     exploration noise (beyond the paper)."""
+    actor_head: str = "copy"
+    """The actor's output layer after a PEAD extension: "copy" (eq. 18) copies each old row
+    into its slots; "residual" keeps the old head and adds one outside the old space, zero at
+    the extension (``pead.learn.extend.ResidualHead``; the same policy; beyond the paper)."""
+    critic_inputs: str = "full"
+    """How the critic reads the action after a PEAD extension: "full" (eq. 19) through one
+    column per full dimension, each old column divided among its copies; "split" through the old
+    coordinates a·F, their columns kept, plus new columns for the part outside the old space
+    (``pead.learn.extend.SplitActionInput``; the same function at the extension; beyond the
+    paper)."""
     extend_noise: str = "split"
     """The exploration noise after a PEAD extension: "split" (as before) draws every full
     dimension on its own, so a tied direction (α = β = γ) keeps 1/3 of the variance it was
     explored with; "keep" goes on with the reduced space's noise copied through E and adds
-    noise of the same σ outside the old space (``pead.learn.noise.Correlated``; beyond the
-    paper)."""
+    noise of the same σ outside the old space; "inside" only the former (a probe;
+    ``pead.learn.noise.Correlated``; beyond the paper)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.noise_rho < 1:
@@ -105,12 +115,22 @@ class DDPGConfig:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: ddpg.anchor_space = {self.anchor_space!r} (use all or outside)")
-        if self.extend_noise not in ("split", "keep"):
-            raise ConfigError(f"invalid config: ddpg.extend_noise = {self.extend_noise!r} (use split or keep)")
+        if self.extend_noise not in ("split", "keep", "inside"):
+            raise ConfigError(f"invalid config: ddpg.extend_noise = {self.extend_noise!r} (use split, keep or inside)")
         if self.invert_box < 1:
             raise ConfigError(f"invalid config: ddpg.invert_box = {self.invert_box} (must be at least 1)")
         if self.extend_adam not in ("fresh", "carry"):
             raise ConfigError(f"invalid config: ddpg.extend_adam = {self.extend_adam!r} (use fresh or carry)")
+        if self.actor_head not in ("copy", "residual"):
+            raise ConfigError(f"invalid config: ddpg.actor_head = {self.actor_head!r} (use copy or residual)")
+        if self.actor_head == "residual" and self.extend_adam == "carry":
+            raise ConfigError("invalid config: ddpg.actor_head = 'residual' needs ddpg.extend_adam = 'fresh' "
+                              "(carried moments are defined for eq. 18's rows)")
+        if self.critic_inputs not in ("full", "split"):
+            raise ConfigError(f"invalid config: ddpg.critic_inputs = {self.critic_inputs!r} (use full or split)")
+        if self.critic_inputs == "split" and self.extend_adam == "carry":
+            raise ConfigError("invalid config: ddpg.critic_inputs = 'split' needs ddpg.extend_adam = 'fresh' "
+                              "(carried moments are defined for eq. 19's columns)")
 
 
 class DDPGAgent:
@@ -222,6 +242,14 @@ class DDPGAgent:
             if f is None or ext is None:
                 raise ValueError("checkpoint action dim differs: pass the mapping F to extend first")
             self.extend(f, ext)
+        if "out.e" in state["actor"]:  # a residual actor head, as the extension left it
+            for name in ("actor", "actor_target"):
+                getattr(self, name).out = pead_extend.ResidualHead.from_state(state[name], "out.", self.cfg.hidden)
+            self._make_optimizers()
+        if "act_in.t" in state["critic"]:  # a split critic input, as the extension left it
+            for name in ("critic", "critic_target"):
+                getattr(self, name).act_in = pead_extend.SplitActionInput.from_state(state[name], "act_in.")
+            self._make_optimizers()
         for name in ("actor", "critic", "actor_target", "critic_target", "actor_opt", "critic_opt"):
             getattr(self, name).load_state_dict(state[name])
         self.noise_mean, self.noise_std = state["noise_mean"].numpy(), state["noise_std"].numpy()
@@ -235,9 +263,9 @@ class DDPGAgent:
         old = {name: (getattr(self, name), list(net.parameters()))
                for name, net in (("actor_opt", self.actor), ("critic_opt", self.critic))}
         for actor in (self.actor, self.actor_target):
-            pead_extend.extend_actor(actor, ext)
+            pead_extend.extend_actor(actor, ext, self.cfg.actor_head == "residual")
         for critic in (self.critic, self.critic_target):
-            pead_extend.extend_critic(critic, f)
+            pead_extend.extend_critic(critic, f, self.cfg.critic_inputs == "split")
         self.buffer.map_actions(ext)
         self.noise_mean, self.noise_std = pead_extend.extend_gaussian_noise(self.noise_mean, self.noise_std, ext)
         self.noise.extend(ext)

@@ -75,7 +75,7 @@ class TD3Config:
     express (``pead.learn.extend.outside_projection``), where the critic has seen nothing but
     exploration noise (beyond the paper)."""
     extend_noise: str = "split"
-    """The exploration noise after a PEAD extension: "split" or "keep"
+    """The exploration noise after a PEAD extension: "split", "keep" or "inside"
     (``pead.agents.ddpg.DDPGConfig.extend_noise``)."""
     invert_gradients: bool = False
     """A linear actor head with inverted action gradients instead of the tanh head
@@ -95,8 +95,8 @@ class TD3Config:
             raise ConfigError(f"invalid config: td3.invert_box = {self.invert_box} (must be at least 1)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: td3.anchor_space = {self.anchor_space!r} (use all or outside)")
-        if self.extend_noise not in ("split", "keep"):
-            raise ConfigError(f"invalid config: td3.extend_noise = {self.extend_noise!r} (use split or keep)")
+        if self.extend_noise not in ("split", "keep", "inside"):
+            raise ConfigError(f"invalid config: td3.extend_noise = {self.extend_noise!r} (use split, keep or inside)")
 
 
 class TD3Agent:

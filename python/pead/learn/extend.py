@@ -55,16 +55,115 @@ def extend_input_layer(layer: nn.Linear, f: np.ndarray) -> nn.Linear:
     return new
 
 
-def extend_actor(actor: nn.Module, ext: np.ndarray) -> None:
-    """Replaces ``actor.out`` in place. A tanh head must satisfy ``commutes_with_tanh``."""
+def extend_actor(actor: nn.Module, ext: np.ndarray, residual: bool = False) -> None:
+    """Replaces ``actor.out`` in place: by eq. 18's (hidden → m) layer, or with ``residual`` by
+    a ``ResidualHead`` over the old head. A tanh head must satisfy ``commutes_with_tanh``."""
     if getattr(actor, "squash", "linear") == "tanh" and not commutes_with_tanh(ext):
         raise ValueError("a tanh actor head extends exactly only for a column-copying pinv(F); use squash='linear'")
-    actor.out = extend_output_layer(cast(nn.Linear, actor.out), ext)
+    if residual or isinstance(actor.out, ResidualHead):
+        actor.out = ResidualHead(cast(nn.Module, actor.out), ext)
+    else:
+        actor.out = extend_output_layer(cast(nn.Linear, actor.out), ext)
 
 
-def extend_critic(critic: nn.Module, f: np.ndarray) -> None:
-    """Replaces ``critic.act_in`` in place."""
-    critic.act_in = extend_input_layer(cast(nn.Linear, critic.act_in), f)
+class ResidualHead(nn.Module):
+    """An actor head after a residual extension (beyond the paper): a = old(h)·E + new(h)·P_out,
+    the old head kept whole and a new (hidden → m) head whose output is projected outside the
+    old space (``outside_projection``), zero at the extension, so the policy is eq. 18's,
+    exactly. Eq. 18 copies an old row into each of its slots, and Adam then steps every slot
+    on its own: where the critic pulls the slots apart (outside the old space), their steps
+    cancel along the tied direction that the old row learned. Here the old head gets the whole
+    gradient along the old space and learns as it did in the reduced space."""
+
+    e: torch.Tensor
+    p_out: torch.Tensor
+
+    def __init__(self, old: nn.Module, ext: np.ndarray) -> None:
+        super().__init__()
+        w = cast(torch.Tensor, old.weight)
+        self.old = old
+        self.register_buffer("e", _t(ext, w))
+        self.register_buffer("p_out", _t(outside_projection(ext), w))
+        self.new = nn.Linear(w.shape[1], self.e.shape[1]).to(w)
+        with torch.no_grad():
+            self.new.weight.zero_()
+            self.new.bias.zero_()
+
+    @property
+    def weight(self) -> torch.Tensor:
+        """The old head's weight (callers read its dtype and device)."""
+        return cast(torch.Tensor, self.old.weight)
+
+    @property
+    def out_features(self) -> int:
+        return int(self.e.shape[1])
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        return self.old(h) @ self.e + self.new(h) @ self.p_out
+
+    @classmethod
+    def from_state(cls, state: dict, prefix: str, hidden: int) -> nn.Module:
+        """An actor head of the shapes in a saved ``state`` (its keys under ``prefix``): residual
+        heads nest, one per extension, over the first stage's plain layer."""
+        if prefix + "e" not in state:
+            w = state[prefix + "weight"]
+            return nn.Linear(hidden, w.shape[0], bias=prefix + "bias" in state).to(w)
+        head = cls(cls.from_state(state, prefix + "old.", hidden), state[prefix + "e"].cpu().numpy())
+        return head
+
+
+def extend_critic(critic: nn.Module, f: np.ndarray, split: bool = False) -> None:
+    """Replaces ``critic.act_in`` in place: by eq. 19's (m → hidden) layer, or with ``split`` by
+    a ``SplitActionInput`` that reads the old coordinates and those outside the old space."""
+    layer = cast(nn.Module, critic.act_in)
+    if split or isinstance(layer, SplitActionInput):
+        critic.act_in = SplitActionInput.extended(layer, f)
+    else:
+        critic.act_in = extend_input_layer(cast(nn.Linear, layer), f)
+
+
+class SplitActionInput(nn.Module):
+    """A critic's action input after a split extension (beyond the paper): a full action a
+    enters as [a·T_old, a·P_out], the coordinates of every earlier space and the part outside
+    the last one (``outside_projection``), through one bias-free layer whose columns for the old
+    coordinates are the old layer's and whose new columns start at zero. The function is eq.
+    19's, exactly; what differs is how it learns. Eq. 19 divides an old column among the slots
+    it was copied into (a third each for α, β, γ), which Adam then moves at full step size, three
+    times faster relative to their size than before; here the old directions keep their columns
+    and learn as they did in the reduced space."""
+
+    t: torch.Tensor
+
+    def __init__(self, t: torch.Tensor, weight: torch.Tensor) -> None:
+        super().__init__()
+        self.register_buffer("t", t)
+        self.lin = nn.Linear(t.shape[1], weight.shape[0], bias=False).to(weight)
+        with torch.no_grad():
+            self.lin.weight.copy_(weight)
+
+    def forward(self, act: torch.Tensor) -> torch.Tensor:
+        return self.lin(act @ self.t)
+
+    @classmethod
+    def extended(cls, layer: nn.Module, f: np.ndarray) -> "SplitActionInput":
+        """The split input of the next space from ``layer`` (a plain ``nn.Linear`` or a split
+        input) and that step's F (m×l)."""
+        if isinstance(layer, SplitActionInput):
+            t_old, w_old = layer.t, layer.lin.weight
+        else:
+            lin = cast(nn.Linear, layer)
+            t_old = torch.eye(lin.in_features, dtype=lin.weight.dtype, device=lin.weight.device)
+            w_old = lin.weight
+        fm = _t(f, w_old)
+        p_out = _t(outside_projection(np.asarray(f, float).T), w_old)  # rowspace(pinv F) = colspace(F)
+        t = torch.cat([fm @ t_old, p_out], dim=1).detach()
+        w = torch.cat([w_old.detach(), torch.zeros(w_old.shape[0], p_out.shape[1]).to(w_old)], dim=1)
+        return cls(t, w)
+
+    @classmethod
+    def from_state(cls, state: dict, prefix: str) -> "SplitActionInput":
+        """An empty split input of the shapes in a saved ``state`` (its keys under ``prefix``)."""
+        return cls(state[prefix + "t"].clone(), torch.zeros_like(state[prefix + "lin.weight"]))
 
 
 def extend_gaussian_noise(mean: np.ndarray, std: np.ndarray, ext: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

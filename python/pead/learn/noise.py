@@ -29,8 +29,9 @@ class Correlated:
     its slots now independent. "keep": the reduced space's noise goes on exactly as it was,
     copied through E, and independent noise of the same σ is added in the directions the old
     space cannot express (``pead.learn.extend.outside_projection``), so the extension adds
-    exploration where the policy is new and takes none away where it has learned (beyond the
-    paper)."""
+    exploration where the policy is new and takes none away where it has learned. "inside":
+    the reduced space's noise alone, nothing outside it (a probe: the actor is free in the full
+    space, its exploration is the reduced one's; beyond the paper)."""
 
     def __init__(self, rho: float, rng: np.random.Generator, extend_mode: str = "split") -> None:
         self.rho, self.rng, self.extend_mode = rho, rng, extend_mode
@@ -68,12 +69,14 @@ class Correlated:
         e = np.asarray(ext, dtype=float)
         norm = np.sqrt((e**2).sum(axis=0))
         norm = np.where(norm > 0, norm, 1.0)
-        if self.extend_mode == "keep":
+        if self.extend_mode in ("keep", "inside"):
             if not self.terms:
                 self.terms, self.term_states = [np.eye(e.shape[0])], [self.state]
                 self.state = None
-            self.terms = [m @ e / norm for m in self.terms] + [pead_extend.outside_projection(e)]
-            self.term_states.append(None)
+            self.terms = [m @ e / norm for m in self.terms]
+            if self.extend_mode == "keep":
+                self.terms.append(pead_extend.outside_projection(e))
+                self.term_states.append(None)
             return
         if self.state is not None:
             self.state = (self.state @ e) / norm
