@@ -105,8 +105,9 @@ class DDPGConfig:
     """The exploration noise after a PEAD extension: "split" (as before) draws every full
     dimension on its own, so a tied direction (α = β = γ) keeps 1/3 of the variance it was
     explored with; "keep" goes on with the reduced space's noise copied through E and adds
-    noise of the same σ outside the old space; "inside" only the former (a probe;
-    ``pead.learn.noise.Correlated``; beyond the paper)."""
+    noise of the same σ outside the old space; "inside" only the former, so nothing is explored
+    outside the old space and the 6-D phase learns at the 3-D rate where 6-D adds nothing
+    (TD3's `tuned` profile; ``pead.learn.noise.Correlated``; beyond the paper)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.noise_rho < 1:

@@ -30,8 +30,8 @@ class Correlated:
     copied through E, and independent noise of the same σ is added in the directions the old
     space cannot express (``pead.learn.extend.outside_projection``), so the extension adds
     exploration where the policy is new and takes none away where it has learned. "inside":
-    the reduced space's noise alone, nothing outside it (a probe: the actor is free in the full
-    space, its exploration is the reduced one's; beyond the paper)."""
+    the reduced space's noise alone, nothing outside it: the actor is free in the full space,
+    its exploration is the reduced one's (TD3's `tuned` profile; beyond the paper)."""
 
     def __init__(self, rho: float, rng: np.random.Generator, extend_mode: str = "split") -> None:
         self.rho, self.rng, self.extend_mode = rho, rng, extend_mode
