@@ -108,8 +108,7 @@ class ResidualHead(nn.Module):
         if prefix + "e" not in state:
             w = state[prefix + "weight"]
             return nn.Linear(hidden, w.shape[0], bias=prefix + "bias" in state).to(w)
-        head = cls(cls.from_state(state, prefix + "old.", hidden), state[prefix + "e"].cpu().numpy())
-        return head
+        return cls(cls.from_state(state, prefix + "old.", hidden), state[prefix + "e"].cpu().numpy())
 
 
 def extend_critic(critic: nn.Module, f: np.ndarray, split: bool = False) -> None:

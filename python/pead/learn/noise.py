@@ -52,7 +52,9 @@ class Correlated:
         if self.terms:
             z = np.zeros(shape)
             for k, m in enumerate(self.terms):
-                self.term_states[k] = u = self._unit(self.term_states[k], (shape[0], m.shape[0]))
+                u = self._unit(self.term_states[k], (shape[0], m.shape[0]))
+                if self.rho:  # white noise has no state to carry (nor to checkpoint)
+                    self.term_states[k] = u
                 z = z + u @ m
             return mean + std * z
         if self.rho == 0:
