@@ -50,7 +50,9 @@ def groups_of(roots: list[str]) -> dict[tuple, list[dict]]:
             # The whole config (config.json), not summary.json's "hyper": that holds only what
             # differs from the dataclass's defaults, so a run that set a profile's key back to
             # its default would be labelled as the profile.
-            full = json.loads((f.parent / "config.json").read_text()).get(d["algo"], d["hyper"])
+            # A key the run's config lacks (it predates the key) had the dataclass default.
+            full = {**asdict(agents.get(d["algo"]).profile("paper")),
+                    **json.loads((f.parent / "config.json").read_text()).get(d["algo"], d["hyper"])}
             extra = ", ".join(f"{k} {v}" for k, v in sorted(full.items()) if k in base and base[k] != v)
             if t["episodes"] != PAPER_EPISODES.get(d["algo"], 300):
                 extra = ", ".join(filter(None, [f"{t['episodes']} episodes", extra]))
@@ -117,11 +119,14 @@ def main() -> None:
         s = np.mean([d["eval"]["held_out"]["trained"]["success"] for d in runs])
         n_ep = runs[0]["eval"]["held_out"]["trained"]["episodes"]
         fixed = np.array([baseline("fixed", preset, d["train"]["seed"], n_ep)[0] for d in runs])
-        best = np.array([baseline("best", preset, d["train"]["seed"], n_ep)[0] for d in runs])
-        cells = []
-        for ref in (fixed, best):
-            c = paired(r, ref)
-            cells.append(f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p {c.p:.3f}: {c.verdict}")
+        # The best constant is known for the three named plants only (action_search's BEST_6D).
+        best = (np.array([baseline("best", preset, d["train"]["seed"], n_ep)[0] for d in runs])
+                if preset in BEST_6D else None)
+        cells = ["–"] * 2
+        for i, ref in enumerate((fixed, best)):
+            if ref is not None:
+                c = paired(r, ref)
+                cells[i] = f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p {c.p:.3f}: {c.verdict}"
         se = r.std(ddof=1) / np.sqrt(len(r)) if len(r) > 1 else float("nan")
         print(f"| {algo} ({profile}) | `{preset}` | {mode} | {r.mean():.2f} ± {se:.2f} ({len(r)}) | {100 * s:.0f} % | {cells[0]} | {cells[1]} |")
     # The learners issue's bar "PEAD at least its own 3-D group": every other group against the
@@ -137,7 +142,7 @@ def main() -> None:
                   f"{c.diff:+.2f} [{c.ci[0]:+.2f}, {c.ci[1]:+.2f}], p {c.p:.3f}: {c.verdict}")
     for preset in sorted({k[2] for k in groups}):
         seeds = sorted({d["train"]["seed"] for k, v in groups.items() if k[2] == preset for d in v})
-        for name in ("fixed", "best"):
+        for name in ("fixed", "best") if preset in BEST_6D else ("fixed",):
             vals = [baseline(name, preset, sd, 20) for sd in seeds]
             print(f"`{preset}` {'fixed K̂' if name == 'fixed' else 'best constant 6-D'}: "
                   f"{np.mean([v[0] for v in vals]):.2f}, success {100 * np.mean([v[1] for v in vals]):.0f} % (seeds {seeds})")
