@@ -2,7 +2,8 @@
 both critics, both critic targets and the replay actions exactly and moves the entropy target to
 the new dimension, keeping log α; a mapping the squash cannot follow is refused; every mode
 trains through ``pead train --algo sac``, and ``pead eval`` reads the run; a stopped run resumes
-bit-identically."""
+bit-identically; with the "inside" noise the extended policy samples the reduced one's
+actions and log-densities exactly, and its log-density is that of the surface it draws on."""
 
 import copy
 
@@ -17,6 +18,7 @@ from torch.distributions import AffineTransform, Normal, TanhTransform, Transfor
 from pead import _native
 from pead.agents import ALGOS, sac
 from pead.agents.sac import SACAgent, SACConfig
+from pead.errors import ConfigError
 
 
 
@@ -81,5 +83,51 @@ def test_every_sac_mode_trains_through_the_cli(tmp_path, monkeypatch, mode, dims
     trains_through_the_cli(tmp_path, monkeypatch, "sac", mode, dims)
 
 
-def test_sac_resume_after_a_stop_is_bit_identical(tmp_path, monkeypatch):
-    resume_is_bit_identical(tmp_path, monkeypatch, sac.train, SACConfig(**FAST))
+@pytest.mark.parametrize("extend_noise", ["split", "inside"])
+def test_sac_resume_after_a_stop_is_bit_identical(tmp_path, monkeypatch, extend_noise):
+    resume_is_bit_identical(tmp_path, monkeypatch, sac.train, SACConfig(**FAST, extend_noise=extend_noise))
+
+
+@pytest.mark.parametrize("chain", CHAINS.values(), ids=CHAINS.keys())
+@float64
+def test_sac_inside_noise_samples_the_reduced_policy_exactly_after_the_extension(chain):
+    c = Chain(chain)
+    agent = SACAgent(12, c.dim, 0.8, SACConfig(hidden=32, buffer_size=8, extend_noise="inside"), seed=1)
+    perturb(agent.actor)
+    s, _, _ = random_inputs(c.dim)
+    torch.manual_seed(5)
+    a0, logp0 = agent.actor.sample(s)
+    for f, ext in c.steps:
+        agent.extend(f, ext)
+    torch.manual_seed(5)
+    a, logp = agent.actor.sample(s)
+    assert agent.act_dim == 6 and agent.target_entropy == -float(c.dim)
+    torch.testing.assert_close(a, a0 @ torch.as_tensor(c.ext), atol=1e-6, rtol=0)
+    torch.testing.assert_close(logp, logp0, atol=1e-6, rtol=0)
+
+
+@float64
+def test_sac_inside_log_density_is_taken_on_the_surface_its_tied_noise_draws():
+    c = Chain(CHAINS["paper"])
+    agent = SACAgent(12, c.dim, 0.8, SACConfig(hidden=32, buffer_size=8, extend_noise="inside"), seed=2)
+    agent.extend(c.f, c.ext)
+    perturb(agent.actor)  # the copies' means and σ now differ
+    s = random_inputs(c.dim, n=3)[0]
+    e = torch.as_tensor(c.ext)
+    for i in range(len(s)):
+        torch.manual_seed(i)
+        _, logp = agent.actor.sample(s[i:i + 1])
+        torch.manual_seed(i)
+        z = torch.randn(1, c.dim)
+        mu, log_std = agent.actor(s[i:i + 1])
+        jac = torch.autograd.functional.jacobian(lambda z: 0.8 * torch.tanh(mu + log_std.exp() * (z @ e)), z)
+        jac = jac.reshape(6, c.dim)
+        # The density on the surface: N(z) / √det(JᵀJ), in the old space's measure carried by E.
+        expected = (Normal(0.0, 1.0).log_prob(z).sum() - 0.5 * torch.logdet(jac.T @ jac)
+                    + 0.5 * e.sum(-1).log().sum())
+        torch.testing.assert_close(logp[0], expected, atol=1e-6, rtol=1e-6)
+
+
+def test_an_unknown_sac_extend_noise_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match=r"sac\.extend_noise"):
+        SACConfig(extend_noise="keep")

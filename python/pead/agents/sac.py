@@ -76,12 +76,21 @@ class SACConfig:
     random_warmup: bool = True
     """Until updates start, act uniformly at random in ±bound (as cleanrl and SB3 do); False
     samples the untrained policy instead."""
+    extend_noise: str = "split"
+    """What the policy explores with after a PEAD extension (beyond the paper; DDPG's and
+    TD3's ``extend_noise``). "split": every full dimension draws its own Gaussian noise, so
+    the copies of a reduced dimension move apart at once. "inside": the reduced space's draw,
+    copied through E (``SquashedGaussianActor.tie``): the mean and each slot's σ are free in the
+    full space, nothing is explored outside the old one, and at the extension the sampled
+    action and its log-density are the reduced policy's exactly."""
 
     def __post_init__(self) -> None:
         if self.anchor < 0:
             raise ConfigError(f"invalid config: sac.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: sac.anchor_space = {self.anchor_space!r} (use all or outside)")
+        if self.extend_noise not in ("split", "inside"):
+            raise ConfigError(f"invalid config: sac.extend_noise = {self.extend_noise!r} (use split or inside)")
 
 
 class SquashedGaussianActor(nn.Module):
@@ -97,6 +106,9 @@ class SquashedGaussianActor(nn.Module):
         self.mu = nn.Linear(hidden, act_dim)
         self.log_std = nn.Linear(hidden, act_dim)
         self.bound, self.log_std_min, self.log_std_max = bound, log_std_min, log_std_max
+        #: With ``extend_noise = "inside"`` after an extension: the column-copying E (l × dim)
+        #: from the space the noise is drawn in to the actions; None draws in every dimension.
+        self.tie: torch.Tensor | None = None
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(mean, clamped log-std) of u, before the squash."""
@@ -116,10 +128,28 @@ class SquashedGaussianActor(nn.Module):
         log N(u) − Σ log(bound·(1 − tanh²u)), with log(1 − tanh²u) = 2(log 2 − u − softplus(−2u))
         (stable for large |u|)."""
         mu, log_std = self(obs)
+        if self.tie is not None:
+            return self._sample_tied(mu, log_std)
         u = mu + log_std.exp() * torch.randn_like(mu)
         log_n = -0.5 * ((u - mu) / log_std.exp()) ** 2 - log_std - 0.5 * math.log(2 * math.pi)
         log_jac = math.log(self.bound) + 2.0 * (math.log(2.0) - u - F_nn.softplus(-2.0 * u))
         return self.bound * torch.tanh(u), (log_n - log_jac).sum(-1)
+
+    def _sample_tied(self, mu: torch.Tensor, log_std: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """u = mu + σ ⊙ (z·E), z ~ N(0, I_l): the action lies on an l-dimensional surface, so its
+        log-density is taken on it. The Jacobian ∂a/∂z has orthogonal columns (each full slot
+        copies one z_j), of length √Σ_{i∈c(j)} (a′_i σ_i)² over z_j's copies c(j); dividing each
+        by √|c(j)| (a constant: the measure the old space carries through E) makes it the
+        reduced policy's density exactly while the copies agree, so the entropy target stays −l."""
+        assert self.tie is not None
+        z = torch.randn(mu.shape[:-1] + (self.tie.shape[0],), dtype=mu.dtype, device=mu.device)
+        u = mu + log_std.exp() * (z @ self.tie)
+        log_jac = math.log(self.bound) + 2.0 * (math.log(2.0) - u - F_nn.softplus(-2.0 * u))
+        scale = 2.0 * (log_std + log_jac).unsqueeze(-2)  # log (a′σ)², per slot
+        per_copy = torch.where(self.tie > 0, scale, torch.full_like(scale, -math.inf))
+        log_len = 0.5 * (torch.logsumexp(per_copy, -1) - self.tie.sum(-1).log())
+        log_n = -0.5 * z**2 - 0.5 * math.log(2 * math.pi)
+        return self.bound * torch.tanh(u), (log_n - log_len).sum(-1)
 
 
 class SACAgent:
@@ -151,8 +181,10 @@ class SACAgent:
 
     @property
     def target_entropy(self) -> float:
-        """−dim(A), the paper's heuristic: −l in a reduced stage, −6 once extended."""
-        return -float(self.act_dim)
+        """−dim(A), the paper's heuristic: −l in a reduced stage, −6 once extended (with the
+        "inside" noise, −l of the space it is drawn in)."""
+        tie = self.actor.tie
+        return -float(self.act_dim if tie is None else tie.shape[0])
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
@@ -215,8 +247,9 @@ class SACAgent:
 
     def state_dict(self) -> dict:
         """Networks, targets, temperature and optimizers (see ``pead.learn.checkpoint``)."""
+        tie = {} if self.actor.tie is None else {"noise_tie": self.actor.tie.clone()}
         return {"act_dim": self.act_dim, "log_alpha": self.log_alpha.detach().clone(), **self.anchor.state_dict(),
-                **{name: getattr(self, name).state_dict() for name in ("actor", "critics", "actor_opt", "alpha_opt")}}
+                **tie, **{name: getattr(self, name).state_dict() for name in ("actor", "critics", "actor_opt", "alpha_opt")}}
 
     def load_state_dict(self, state: dict) -> None:
         """Restores ``state_dict()`` into an agent of the same action dimension."""
@@ -224,6 +257,7 @@ class SACAgent:
             getattr(self, name).load_state_dict(state[name])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])
+        self.actor.tie = state["noise_tie"].clone() if "noise_tie" in state else None
         self.anchor.load_state_dict(state, self.actor)
 
     def extend(self, f: np.ndarray, ext: np.ndarray) -> None:
@@ -232,11 +266,15 @@ class SACAgent:
         entropy target follows the dimension (−l → −m) and log α is kept. The squash makes the
         mean action exact only for an E that copies columns (``commutes_with_tanh``: the paper's
         F and the 1d→3d step), so any other is refused. Actor and critic Adam are rebuilt (as
-        DDPG's); the temperature's Adam is kept, since log α is the same parameter."""
+        DDPG's); the temperature's Adam is kept, since log α is the same parameter. With
+        ``extend_noise = "inside"`` the noise stays in the first stage's space (E composed)."""
         if not pead_extend.commutes_with_tanh(ext):
             raise ValueError("SAC's tanh squash extends exactly only for a column-copying pinv(F)")
         self.actor.mu = pead_extend.extend_output_layer(self.actor.mu, ext)
         self.actor.log_std = pead_extend.extend_output_layer(self.actor.log_std, ext)
+        if self.cfg.extend_noise == "inside":
+            e = torch.as_tensor(np.asarray(ext), dtype=self.actor.mu.weight.dtype, device=self.device)
+            self.actor.tie = e if self.actor.tie is None else self.actor.tie @ e
         self.critics.extend(f)
         self.buffer.map_actions(ext)
         self._make_optimizers()
