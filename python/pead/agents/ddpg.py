@@ -18,7 +18,7 @@ from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
-from pead.learn.noise import Correlated
+from pead.learn.noise import EXTEND_MODES, Correlated
 from pead.learn.settings import RunSeeds, run_seeds
 
 __all__ = ["ALGO", "DDPGAgent", "DDPGConfig", "train"]
@@ -107,7 +107,7 @@ class DDPGConfig:
     explored with; "keep" goes on with the reduced space's noise copied through E and adds
     noise of the same σ outside the old space; "inside" only the former, so nothing is explored
     outside the old space and the 6-D phase learns at the 3-D rate where 6-D adds nothing
-    (TD3's `tuned` profile; ``pead.learn.noise.Correlated``; beyond the paper)."""
+    (DDPG's, TD3's and SAC's `tuned` profiles; ``pead.learn.noise.Correlated``; beyond the paper)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.noise_rho < 1:
@@ -116,7 +116,7 @@ class DDPGConfig:
             raise ConfigError(f"invalid config: ddpg.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: ddpg.anchor_space = {self.anchor_space!r} (use all or outside)")
-        if self.extend_noise not in ("split", "keep", "inside"):
+        if self.extend_noise not in EXTEND_MODES:
             raise ConfigError(f"invalid config: ddpg.extend_noise = {self.extend_noise!r} (use split, keep or inside)")
         if self.invert_box < 1:
             raise ConfigError(f"invalid config: ddpg.invert_box = {self.invert_box} (must be at least 1)")

@@ -21,7 +21,7 @@ from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
 from pead.learn import offpolicy
 from pead.learn.buffers import Batch, ReplayBuffer
-from pead.learn.noise import Correlated
+from pead.learn.noise import EXTEND_MODES, Correlated
 from pead.learn.settings import RunSeeds, run_seeds
 from pead.learn.twinq import TwinQ
 
@@ -95,7 +95,7 @@ class TD3Config:
             raise ConfigError(f"invalid config: td3.invert_box = {self.invert_box} (must be at least 1)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
             raise ConfigError(f"invalid config: td3.anchor_space = {self.anchor_space!r} (use all or outside)")
-        if self.extend_noise not in ("split", "keep", "inside"):
+        if self.extend_noise not in EXTEND_MODES:
             raise ConfigError(f"invalid config: td3.extend_noise = {self.extend_noise!r} (use split, keep or inside)")
 
 

@@ -20,6 +20,10 @@ from pead.learn import extend as pead_extend
 from pead.learn.run import rng_state, set_rng_state
 
 
+#: What ``Correlated.extend_mode`` may be (DDPG's and TD3's ``extend_noise``).
+EXTEND_MODES = ("split", "keep", "inside")
+
+
 class Correlated:
     """The unit AR(1) state behind the noise; ``draw`` scales it by each dimension's σ.
 
@@ -31,7 +35,7 @@ class Correlated:
     space cannot express (``pead.learn.extend.outside_projection``), so the extension adds
     exploration where the policy is new and takes none away where it has learned. "inside":
     the reduced space's noise alone, nothing outside it: the actor is free in the full space,
-    its exploration is the reduced one's (TD3's `tuned` profile; beyond the paper)."""
+    its exploration is the reduced one's (DDPG's and TD3's `tuned` profiles; beyond the paper)."""
 
     def __init__(self, rho: float, rng: np.random.Generator, extend_mode: str = "split") -> None:
         self.rho, self.rng, self.extend_mode = rho, rng, extend_mode
