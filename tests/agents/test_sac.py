@@ -19,6 +19,7 @@ from pead import _native
 from pead.agents import ALGOS, sac
 from pead.agents.sac import SACAgent, SACConfig
 from pead.errors import ConfigError
+from pead.learn.settings import OBS_SCALE
 
 
 
@@ -131,3 +132,55 @@ def test_sac_inside_log_density_is_taken_on_the_surface_its_tied_noise_draws():
 def test_an_unknown_sac_extend_noise_is_a_config_error_naming_it():
     with pytest.raises(ConfigError, match=r"sac\.extend_noise"):
         SACConfig(extend_noise="keep")
+
+
+def test_sac_actor_out_init_starts_the_mean_action_at_fixed_k_hat():
+    # Observations of the size the networks see after their fixed scaling (OBS_SCALE).
+    obs = (np.random.default_rng(0).normal(size=(64, 12)) * OBS_SCALE).astype(np.float32)
+    small = SACAgent(12, 6, 0.8, SACConfig(hidden=64, actor_out_init=3e-3), seed=0).act(obs, explore=False)
+    default = SACAgent(12, 6, 0.8, SACConfig(hidden=64), seed=0).act(obs, explore=False)
+    assert np.abs(small).max() < 0.02
+    # torch's default init is what the small one replaces: its mean actions are far from 0.
+    assert np.abs(default).max() > 0.1
+
+
+def test_a_negative_sac_actor_out_init_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match=r"sac\.actor_out_init"):
+        SACConfig(actor_out_init=-1e-3)
+
+
+def test_sac_action_l2_adds_the_mean_squared_pre_tanh_mean_to_the_actor_loss():
+    losses = []
+    for l2 in (0.0, 0.5):
+        agent = SACAgent(12, 3, 0.8, SACConfig(**FAST, action_l2=l2), seed=0)
+        fill_buffer(agent, 3)
+        batch = agent.buffer.sample(16)
+        obs = torch.as_tensor(batch[0], dtype=torch.float32)
+        mu_sq = agent.actor.pre_squash(obs).pow(2).mean().item()
+        torch.manual_seed(1)  # the same sampled actions in both agents' actor step
+        losses.append(agent.update(batch)["losses/actor_loss"].item())
+    assert mu_sq > 1e-3
+    assert losses[1] - losses[0] == pytest.approx(0.5 * mu_sq, rel=1e-4)
+
+
+def test_a_negative_sac_action_l2_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match=r"sac\.action_l2"):
+        SACConfig(action_l2=-0.1)
+
+
+@pytest.mark.parametrize("target_action, independent", [("mean", True), ("sample", False)])
+def test_sac_mean_target_bootstraps_from_the_mean_action_not_a_sample(target_action, independent):
+    critics = []
+    for rng_seed in (1, 2):
+        agent = SACAgent(12, 3, 0.8, SACConfig(**FAST, target_action=target_action), seed=0)
+        fill_buffer(agent, 3)
+        batch = agent.buffer.sample(16)
+        torch.manual_seed(rng_seed)  # what a sampled next action would draw from
+        agent.update(batch, train_actor=False)
+        critics.append(agent.critics.qf1.q.weight.detach().clone())
+    assert torch.equal(critics[0], critics[1]) == independent
+
+
+def test_an_unknown_sac_target_action_is_a_config_error_naming_it():
+    with pytest.raises(ConfigError, match=r"sac\.target_action"):
+        SACConfig(target_action="max")

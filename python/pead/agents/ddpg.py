@@ -12,7 +12,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F_nn
 
-from pead.agents.nets import Actor, Critic, actor_backward
+from pead.agents.nets import Actor, Critic, actor_backward, small_init_
 from pead.agents.registry import off_policy
 from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
@@ -144,10 +144,7 @@ class DDPGAgent:
         torch.manual_seed(seeds.torch)
         self.cfg, self.bound, self.device = cfg, bound, device
         self.actor = Actor(obs_dim, act_dim, bound, cfg.hidden, "linear" if cfg.invert_gradients else squash).to(device)
-        if cfg.actor_out_init > 0:
-            with torch.no_grad():
-                for p in (self.actor.out.weight, self.actor.out.bias):
-                    p.uniform_(-cfg.actor_out_init, cfg.actor_out_init)
+        small_init_(self.actor.out, cfg.actor_out_init)
         self.critic = Critic(obs_dim, act_dim, cfg.hidden).to(device)
         self.actor_target = copy.deepcopy(self.actor)
         self.critic_target = copy.deepcopy(self.critic)

@@ -67,6 +67,15 @@ class Critic(nn.Module):
         return self.q(torch.relu(self.fc2(h))).squeeze(-1)
 
 
+def small_init_(layer: nn.Linear, bound: float) -> None:
+    """Weights and bias uniform in ±``bound`` when it is > 0 (Lillicrap et al.'s 3e-3 for the
+    actor's last layer): the untrained policy's action is then ≈ 0, fixed K̂ itself."""
+    if bound > 0:
+        with torch.no_grad():
+            for p in (layer.weight, layer.bias):
+                p.uniform_(-bound, bound)
+
+
 def invert_gradients(g: torch.Tensor, a: torch.Tensor, bound: float) -> torch.Tensor:
     """The loss gradient ``g`` at actions ``a`` in [−bound, bound], inverted (Hausknecht & Stone
     2016, section 4.2.3): a step that would raise a (g < 0) is scaled by (bound − a)/(2 bound), one

@@ -17,7 +17,7 @@ import torch
 import torch.nn.functional as F_nn
 from torch import nn
 
-from pead.agents.nets import Critic, ObsScale
+from pead.agents.nets import Critic, ObsScale, small_init_
 from pead.agents.registry import off_policy
 from pead.errors import ConfigError
 from pead.learn import extend as pead_extend
@@ -63,6 +63,20 @@ class SACConfig:
     learning_starts_episode: int = 10
     """Updates start after this many episodes: ~480 transitions (cleanrl waits 5,000 steps,
     ~100 of these episodes, a third of the paper's budget; SB3 100 steps)."""
+    actor_out_init: float = 0.0
+    """If > 0, the mean head ``mu`` starts uniform in ±this (DDPG's ``actor_out_init``), so the
+    untrained policy's mean action is a ≈ 0, fixed K̂ itself; 0 keeps torch's default (beyond
+    the paper)."""
+    action_l2: float = 0.0
+    """Weight of the mean squared pre-tanh mean ``mu`` in the actor's loss (DDPG's
+    ``action_l2``): it pulls the mean action toward a = 0, fixed K̂, where the critic gives no
+    reason to leave it, so the policy at rare states (the first step's large initial wrench)
+    is not a tanh-saturated extrapolation of the common ones (beyond the paper)."""
+    target_action: str = "sample"
+    """What the critics' target bootstraps from at the next state: "sample", a sample of the
+    policy with its entropy bonus (SAC's soft Q, the value of the sampled policy); "mean", the
+    policy's mean action without the bonus (the value of the deterministic policy evaluation
+    runs, as DDPG's and TD3's targets are; beyond the paper)."""
     actor_hold_episodes: int = 0
     """After a PEAD extension, episodes in which only the critics learn and the actor keeps its
     extended (exact) policy (``pead.agents.ddpg.DDPGConfig.actor_hold_episodes``)."""
@@ -85,6 +99,12 @@ class SACConfig:
     action and its log-density are the reduced policy's exactly."""
 
     def __post_init__(self) -> None:
+        if self.target_action not in ("sample", "mean"):
+            raise ConfigError(f"invalid config: sac.target_action = {self.target_action!r} (use sample or mean)")
+        if self.action_l2 < 0:
+            raise ConfigError(f"invalid config: sac.action_l2 = {self.action_l2} (must be at least 0)")
+        if self.actor_out_init < 0:
+            raise ConfigError(f"invalid config: sac.actor_out_init = {self.actor_out_init} (must be at least 0)")
         if self.anchor < 0:
             raise ConfigError(f"invalid config: sac.anchor = {self.anchor} (must be at least 0)")
         if self.anchor_space not in pead_extend.ANCHOR_SPACES:
@@ -163,6 +183,7 @@ class SACAgent:
         self.cfg, self.bound, self.device = cfg, bound, device
         self.actor = SquashedGaussianActor(obs_dim, act_dim, bound, cfg.hidden, cfg.log_std_min,
                                            cfg.log_std_max).to(device)
+        small_init_(self.actor.mu, cfg.actor_out_init)
         self.critics = TwinQ(lambda: Critic(obs_dim, act_dim, cfg.hidden).to(device), cfg.critic_lr)
         self.log_alpha = torch.tensor(math.log(cfg.init_alpha), device=device, requires_grad=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
@@ -219,8 +240,11 @@ class SACAgent:
         obs, act, rew, nxt, done = map(t, batch)
         alpha = self.log_alpha.detach().exp()
         with torch.no_grad():
-            nxt_act, nxt_logp = self.actor.sample(nxt)
-            q_next = self.critics.target_min(nxt, nxt_act) - alpha * nxt_logp
+            if self.cfg.target_action == "mean":
+                q_next = self.critics.target_min(nxt, self.actor.deterministic(nxt))
+            else:
+                nxt_act, nxt_logp = self.actor.sample(nxt)
+                q_next = self.critics.target_min(nxt, nxt_act) - alpha * nxt_logp
             target = rew + self.cfg.gamma * (1.0 - done) * q_next
         out = self.critics.step(obs, act, target)
         if train_actor:
@@ -232,6 +256,8 @@ class SACAgent:
         pi, logp = self.actor.sample(obs)
         q = self.critics.min(obs, pi)
         pi_loss = (alpha * logp - q).mean()
+        if self.cfg.action_l2 > 0:
+            pi_loss = pi_loss + self.cfg.action_l2 * self.actor.pre_squash(obs).pow(2).mean()
         if self.anchor.policy is not None:
             pi_loss = pi_loss + self.anchor.penalty(obs, self.actor.deterministic(obs), q)
         self.actor_opt.zero_grad()
