@@ -70,8 +70,8 @@ class SACConfig:
     action_l2: float = 0.0
     """Weight of the mean squared pre-tanh mean ``mu`` in the actor's loss (DDPG's
     ``action_l2``): it pulls the mean action toward a = 0, fixed K̂, where the critic gives no
-    reason to leave it, so the policy at rare states (the first step's large initial wrench)
-    is not a tanh-saturated extrapolation of the common ones (beyond the paper)."""
+    reason to leave it (beyond the paper; on `paper-edge` it does not keep the first step's yaw
+    factor in its window: docs/pead.md, "SAC on the edge plant")."""
     target_action: str = "sample"
     """What the critics' target bootstraps from at the next state: "sample", a sample of the
     policy with its entropy bonus (SAC's soft Q, the value of the sampled policy); "mean", the
