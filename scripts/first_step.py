@@ -3,9 +3,10 @@ Rolls each run directory's deterministic policy on its own held-out episodes (th
 eval.json scores) and prints, per run, how many fail, at which control step, and the first
 step's yaw factor beside the initial yaw moment. On `paper-edge` fixed K̂'s yaw loop gain is
 2.0, so a first-step yaw factor above ~0 at a reset with a large initial yaw moment overshoots
-into the overload limit (docs/pead.md, "SAC on the edge plant").
+into the overload limit (docs/pead.md, "SAC on the edge plant"; its SAC figures are from the
+`…-9b21cd` runs of SAC's `tuned` profile before 2026-12-24's eighth sitting).
 
-    .venv/bin/python scripts/first_step.py runs/study-v03/runs/sac-3d-paper-edge-s*-9b21cd [more]
+    .venv/bin/python scripts/first_step.py runs/study-v03/runs/sac-3d-paper-edge-s*-dc841b [more]
     .venv/bin/python scripts/first_step.py --window paper-edge   # SAFE_YAW's sweep, 40 resets
     .venv/bin/python scripts/first_step.py --critic RUN_DIR 10008 0.95   # Q against the return
 """
