@@ -508,7 +508,8 @@ def main(argv: list[str] | None = None) -> int:
                          "and is scored on the one where it gains least over fixed K̂ (default: paper)")
     tu.add_argument("--start-from", default="", choices=["", "paper", "tuned"],
                     help="a new study's first trial is this profile of the learner: paper (its paper values, "
-                         "a baseline trial) or tuned (its committed tuned profile)")
+                         "a baseline trial) or tuned (its committed tuned profile); every trial keeps the "
+                         "profile's values outside the search space")
     tu.add_argument("--also-try", action="append", default=[], metavar="KEY=VALUE,...",
                     help="a new study then queues this variant of that profile (of the paper profile without "
                          "--start-from), e.g. invert_gradients=true; repeat for several")

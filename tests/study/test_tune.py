@@ -317,3 +317,40 @@ def test_tune_refuses_an_unknown_plant_a_repeated_one_or_a_start_without_a_profi
             main(["tune", "--algo", "ddpg", *argv])
         err = capsys.readouterr().err
         assert e.value.code == 2 and err.count("\n") == 1 and culprit in err, err
+
+
+def test_a_search_from_tuned_trains_every_trial_and_writes_its_choice_with_the_profiles_values_outside_the_space(
+        tmp_path, monkeypatch):
+    # extend_noise is no dimension of DDPG's space: a screen set it by hand after the last search.
+    profiles = tmp_path / "profiles.toml"
+    registry.write_profile("ddpg", {"hidden": 32, "extend_noise": "inside"}, {"study": "earlier"}, profiles)
+    monkeypatch.setattr(registry, "PROFILES_FILE", profiles)
+    out = tmp_path / "tune"
+    assert main(["tune", *TINY, "--budget", "2", "--start-from", "tuned", "--out", str(out)]) == 0
+    trials = _study(out).trials
+    assert len(trials) == 2 and "extend_noise" not in trials[1].params
+    for t in trials:
+        assert RunDir(out / "trials" / str(t.number) / "s0").settings().algo_config["extend_noise"] == "inside"
+    assert registry.read_profiles(out / "profile.toml")["ddpg"]["extend_noise"] == "inside"
+    assert _study(out).user_attrs["objective"]["fixed"] == {"extend_noise": "inside"}
+
+
+def test_a_start_profile_with_a_value_outside_the_space_is_refused_by_name(tmp_path, monkeypatch, capsys):
+    profiles = tmp_path / "profiles.toml"
+    registry.write_profile("ddpg", {"hidden": 48}, {"study": "earlier"}, profiles)
+    monkeypatch.setattr(registry, "PROFILES_FILE", profiles)
+    with pytest.raises(SystemExit) as e:
+        main(["tune", *TINY, "--start-from", "tuned", "--out", str(tmp_path / "tune")])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.count("\n") == 1, err
+    assert "hidden = 48 is outside the search space (32, 64, 128)" in err, err
+
+
+@pytest.mark.parametrize("algo", sorted(SPACES))
+def test_every_committed_tuned_profile_lies_in_its_learners_search_space(algo, tmp_path, shipped_profiles):
+    # So `pead tune --start-from tuned` can start from it: its first trial is the profile itself.
+    spec = TuneSpec(algo, str(tmp_path), 2, 2, "3d", "", "paper", "", (0,), 2, 2, 1, start_from="tuned")
+    (values, attrs), = spec.queued()
+    tuned = ALGOS[algo].profile("tuned")
+    assert values == {k: getattr(tuned, k) for k in SPACES[algo]} and attrs == {"start_from": "tuned"}
+    assert ALGOS[algo].config({**spec.fixed(), **values}) == tuned

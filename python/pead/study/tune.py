@@ -96,6 +96,19 @@ class Choice(NamedTuple):
 
 Param = LogUniform | Uniform | IntRange | Choice
 
+
+def admits(p: Param, value: Any) -> bool:
+    """Whether ``value`` is one ``p`` can draw (a bool is no number, nor 1 a True)."""
+    if isinstance(p, Choice):
+        return any(o == value and isinstance(o, bool) == isinstance(value, bool) for o in p.options)
+    kinds = (int,) if isinstance(p, IntRange) else (int, float)
+    return isinstance(value, kinds) and not isinstance(value, bool) and p.low <= value <= p.high
+
+
+def describe(p: Param) -> str:
+    """``p``'s values, as an error names them."""
+    return ", ".join(map(str, p.options)) if isinstance(p, Choice) else f"{p.low} to {p.high}"
+
 #: The search space of each learner, the one place it is written: hyperparameter → range. A
 #: learner of ``pead.agents.ALGOS`` without an entry cannot be tuned yet.
 SPACES: dict[str, dict[str, Param]] = {
@@ -134,12 +147,12 @@ SPACES: dict[str, dict[str, Param]] = {
     },
     "sac": {
         "actor_lr": LogUniform(3e-5, 3e-3),
-        "critic_lr": LogUniform(3e-5, 3e-3),
+        "critic_lr": LogUniform(3e-5, 1e-2),
         "alpha_lr": LogUniform(3e-5, 3e-3),
         "tau": LogUniform(1e-3, 5e-2),
         "gamma": Choice((0.95, 0.98, 0.99)),
         "batch_size": Choice((64, 128, 256)),
-        "hidden": Choice((64, 128, 256)),
+        "hidden": Choice((32, 64, 128, 256)),
         "init_alpha": LogUniform(0.01, 1.0),
         "learning_starts_episode": Choice((5, 10, 20, 30)),
         "anchor": Choice((0.0, 0.4, 2.0)),
@@ -219,17 +232,12 @@ def parse_overrides(text: str, space: dict[str, Param]) -> dict[str, Any]:
         try:
             if isinstance(p, Choice):
                 value = next(o for o in p.options if str(o).lower() == raw.lower())
-            elif isinstance(p, IntRange):
-                value = int(raw)
-                if not p.low <= value <= p.high:
-                    raise ValueError
             else:
-                value = float(raw)
-                if not p.low <= value <= p.high:
+                value = int(raw) if isinstance(p, IntRange) else float(raw)
+                if not admits(p, value):
                     raise ValueError
         except (StopIteration, ValueError):
-            allowed = (", ".join(map(str, p.options)) if isinstance(p, Choice) else f"{p.low} to {p.high}")
-            raise ConfigError(f"--also-try {text}: {key} = {raw} is outside the search space ({allowed})") from None
+            raise ConfigError(f"--also-try {text}: {key} = {raw} is outside the search space ({describe(p)})") from None
         out[key] = value
     if not out:
         raise ConfigError(f"--also-try {text!r}: give key=value,...")
@@ -292,7 +300,8 @@ class TuneSpec:
     """Ray: where trial runs live, a path or a storage URI (``pead.study.storage``; default OUT)."""
     start_from: str = ""
     """A profile to try first: "tuned" (a search that continues from the committed profile) or
-    "paper" (the paper's values, so the search has them as a baseline trial)."""
+    "paper" (the paper's values, so the search has them as a baseline trial). Every trial keeps
+    the profile's values outside the search space (``fixed``)."""
     also_try: tuple[str, ...] = ()
     """Trials a new study queues next, each "key=value,..." over the ``start_from`` profile (the
     paper profile without one): hand-picked variants that TPE's first draws would rarely hit."""
@@ -319,8 +328,21 @@ class TuneSpec:
     def every(self) -> int:
         return self.report_every or max(1, self.episodes // 10)
 
+    def fixed(self) -> dict[str, Any]:
+        """The ``start_from`` profile's values outside the search space, which every trial trains
+        with and the chosen profile keeps: a search from ``tuned`` varies the space, not the rest
+        of the profile (e.g. a knob a screen added by hand after the last search). Empty for the
+        paper profile and without ``start_from``: the config's defaults."""
+        profile = ALGOS[self.algo].profiles().get(self.start_from) if self.start_from else None
+        space = space_of(self.algo)
+        return {k: v for k, v in (profile.values if profile else {}).items() if k not in space}
+
+    def hyper(self, params: dict[str, Any]) -> dict[str, Any]:
+        """A trial's hyperparameters: its values of the space over ``fixed``."""
+        return {**self.fixed(), **params}
+
     def train_config(self, seed: int, out: str | Path, preset: str = "") -> TrainConfig:
-        """A trial run's settings (its hyperparameters are the trial's, over the paper profile)."""
+        """A trial run's settings (its hyperparameters are ``hyper``'s)."""
         return TrainConfig(mode=self.mode, extend_at=self.extend_at or str(max(1, self.episodes // 2)),
                            episodes=self.episodes, num_envs=self.num_envs, threads=self.threads, torch_threads=1,
                            seed=seed, preset=preset or self.presets[0], env=self.env, out=str(out))
@@ -332,8 +354,9 @@ class TuneSpec:
                 "seeds": list(self.seeds), "eval_episodes": self.eval_episodes, "num_envs": self.num_envs,
                 "value": VALUE, "start_from": self.start_from,
                 "space": {k: repr(v) for k, v in space_of(self.algo).items()},
-                # Only when given, so that studies started before the option still resume.
-                **({"also_try": list(self.also_try)} if self.also_try else {})}
+                # Only when given, so that studies started before the options still resume.
+                **({"also_try": list(self.also_try)} if self.also_try else {}),
+                **({"fixed": self.fixed()} if self.fixed() else {})}
 
     def queued(self) -> list[tuple[dict[str, Any], dict[str, Any]]]:
         """(values, user attrs) of the trials a new study queues before TPE draws: the
@@ -341,6 +364,11 @@ class TuneSpec:
         space = space_of(self.algo)
         base = ALGOS[self.algo].profile(self.start_from or "paper")
         values = {k: getattr(base, k) for k in space}
+        for k, v in values.items():
+            if not admits(space[k], v):
+                # Optuna would run it anyway, and TPE then models a value it can never draw.
+                raise ConfigError(f"--start-from {self.start_from or 'paper'}: its {k} = {v} is outside the search "
+                                  f"space ({describe(space[k])}): widen the space in pead.study.tune.SPACES")
         out = [(values, {"start_from": self.start_from})] if self.start_from else []
         out += [({**values, **parse_overrides(text, space)}, {"also_try": text}) for text in self.also_try]
         return out
@@ -471,7 +499,7 @@ class _Live:
         self.procs = []
         for (preset, s, name), rd in zip(spec.runs(), self.runs):
             tc = spec.train_config(s, rd.path, preset)
-            p = ctx.Process(target=score_run, args=(spec.algo, asdict(tc), self.params, spec.eval_episodes,
+            p = ctx.Process(target=score_run, args=(spec.algo, asdict(tc), spec.hyper(self.params), spec.eval_episodes,
                                                     os.getpid()), name=f"trial{trial.number}-{name}")
             p.start()
             self.procs.append(p)
@@ -737,9 +765,10 @@ def _finish(spec: TuneSpec, study: Any, write_profile: bool, log: Any) -> TuneRe
     log(f"best: trial {best.number}, held-out reward {best.value:+.3f} over fixed K̂ on the tuning seeds "
         f"(worst of {spec.preset})")
     log(f"chosen: {_fmt(best.params)}")
-    res.written.append(str(registry.write_profile(spec.algo, best.params, search, Path(spec.out) / "profile.toml")))
+    chosen = spec.hyper(dict(best.params))
+    res.written.append(str(registry.write_profile(spec.algo, chosen, search, Path(spec.out) / "profile.toml")))
     if write_profile:
-        res.written.append(str(registry.write_profile(spec.algo, best.params, search)))
+        res.written.append(str(registry.write_profile(spec.algo, chosen, search)))
     log(f"wrote {' and '.join(res.written)}")
     return res
 
