@@ -24,13 +24,27 @@ import time
 
 import numpy as np
 
+from pead.config import PeadConfig
+
 MM = 1e-3
-HOLES_MM = [(-25.0, -20.0), (25.0, -20.0), (-25.0, 20.0)]  # layout's bbox centre at the origin
-PEG_SIDE_MM, HOLE_SIDE_MM, DEPTH_MM, FLOOR_MM, MARGIN_MM = 9.9, 10.0, 30.0, 10.0, 15.0
-K_HAT = np.array([8e-3, 8e-3, 8e-5, 2e-3, 2e-3, 2e-3])  # mm/N, rad/(N·m)
-STIFF = [1e5, 1e5, 1e5, 400.0, 400.0, 400.0]
-CONTROL_S, SUB_S, APPROACH_S = 0.05, 0.001, 0.02
-STEP_MM, TARGET_MM, TOL_MM, START_MM = 0.6, 30.0, 0.1, 1.0
+#: The plant, from its owner: the preset the issue's MuJoCo model copied (sensor point and
+#: compliance centre at the layout's centre at the peg roots, isotropic coupling, no sensor model).
+CFG = PeadConfig.preset("paper-isotropic").to_dict()
+_PEGS_MM = np.array(CFG["geometry.peg_positions_mm"])
+HOLES_MM = [tuple(xy) for xy in _PEGS_MM - (_PEGS_MM.min(0) + _PEGS_MM.max(0)) / 2]  # bbox centre at 0
+PEG_SIDE_MM, HOLE_SIDE_MM = CFG["geometry.peg_side_mm"], CFG["geometry.hole_side_mm"]
+DEPTH_MM, FLOOR_MM = CFG["geometry.hole_depth_mm"], CFG["geometry.floor_thickness_mm"]
+MARGIN_MM, DENSITY = CFG["geometry.block_margin_mm"], CFG["geometry.peg_density_kg_m3"]
+K_HAT = np.array(CFG["compliance.k_hat"])  # mm/N, rad/(N·m); A = I, F_ref = 0, fixed K̂ (a = 0)
+STIFF = CFG["physics.coupling_stiffness"]
+ZETA = np.array(CFG["physics.coupling_damping_ratios"])
+CONTROL_S, SUB_S, APPROACH_S = CFG["physics.control_period_s"], CFG["physics.dt_s"], CFG["init.approach_s"]
+TARGET_MM, TOL_MM = CFG["planner.target_depth_mm"], CFG["episode.success_tolerance_mm"]
+START_MM = CFG["init.initial_depth_mm"]
+STEP_MM = TARGET_MM / CFG["planner.target_steps"]
+F_LIMIT_N, M_LIMIT_NM = CFG["episode.force_limit_n"], CFG["episode.moment_limit_nm"]
+POS_ERR_MM, ROT_ERR_RAD = CFG["init.position_error_mm"], CFG["init.rotation_error_rad"]
+MAX_STEPS = int(CFG["episode.max_steps"])
 
 
 def _box(name: str, lo: tuple[float, float, float], hi: tuple[float, float, float]) -> str:
@@ -63,13 +77,13 @@ def block_geoms() -> list[str]:
 def mjcf(dt_s: float) -> str:
     h = PEG_SIDE_MM / 2 * MM
     pegs = "".join(f'<geom type="box" pos="{x * MM} {y * MM} {-DEPTH_MM / 2 * MM}" size="{h} {h} {DEPTH_MM / 2 * MM}" '
-                   f'density="7850"/>' for x, y in HOLES_MM)
+                   f'density="{DENSITY}"/>' for x, y in HOLES_MM)
     joints = "".join(f'<joint name="{n}" type="{t}" axis="{a}" stiffness="{k}"/>' for n, t, a, k in zip(
         ("x", "y", "z", "rx", "ry", "rz"), ("slide",) * 3 + ("hinge",) * 3, ("1 0 0", "0 1 0", "0 0 1") * 2, STIFF))
     root_z = (DEPTH_MM - START_MM) * MM  # peg roots: tips START_MM deep
     return f"""<mujoco>
-  <option timestep="{dt_s}" solver="Newton" integrator="implicitfast" cone="pyramidal" gravity="0 0 -9.81"/>
-  <default><geom friction="0.3 0.005 0.0001" solref="{2 * dt_s} 1" condim="3" density="0"/></default>
+  <option timestep="{dt_s}" solver="Newton" integrator="implicitfast" cone="pyramidal" gravity="0 0 {-CFG["physics.gravity_m_s2"]}"/>
+  <default><geom friction="{CFG["physics.friction"]} 0.005 0.0001" solref="{2 * dt_s} 1" condim="3" density="0"/></default>
   <worldbody>
     {''.join(block_geoms())}
     <body name="flange" mocap="true" pos="0 0 {root_z}">
@@ -89,12 +103,18 @@ class Cell:
         mujoco.mj_forward(self.m, self.d)
         full = np.zeros((self.m.nv, self.m.nv))
         mujoco.mj_fullM(self.m, self.d, full)
-        self.m.dof_damping[:] = 2 * 0.7 * np.sqrt(np.array(STIFF) * np.diag(full))
+        self.m.dof_damping[:] = 2 * ZETA * np.sqrt(np.array(STIFF) * np.diag(full))
         self.n_sub = round(SUB_S / dt_s)
         self.home = self.d.mocap_pos[0].copy()
         self.pegs = self.m.body("pegs").id
         self.settle()
         self.physics_s = 0.0
+
+    def _quat(self, rotvec: np.ndarray) -> np.ndarray:
+        q, angle = np.array([1.0, 0, 0, 0]), float(np.linalg.norm(rotvec))
+        if angle > 0:
+            self.mj.mju_axisAngle2Quat(q, rotvec / angle, angle)
+        return q
 
     def wrench(self) -> np.ndarray:
         """On the flange, sensor frame: minus the joints' spring and damper forces on the pegs."""
@@ -129,48 +149,31 @@ class Cell:
                 return True, pen
         return False, pen
 
-    def episode(self, rng: np.random.Generator, max_steps: int = 100) -> dict:
+    def episode(self, rng: np.random.Generator, max_steps: int = MAX_STEPS) -> dict:
         d = self.d
         d.qpos[:], d.qvel[:] = self.settled
         d.mocap_pos[0], d.mocap_quat[0] = self.home, [1, 0, 0, 0]
         self.mj.mj_forward(self.m, d)
-        err = np.concatenate([rng.uniform(-0.2, 0.2, 3) * MM, rng.uniform(-1, 1, 3) * np.radians(0.5)])
-        pos, quat = self.home + err[:3], _quat(err[3:])
+        err = np.concatenate([rng.uniform(-1, 1, 3) * POS_ERR_MM * MM, rng.uniform(-1, 1, 3) * ROT_ERR_RAD])
+        pos, quat = self.home + err[:3], self._quat(err[3:])
         # The reset period: hold, then the approach to the erroneous command over its last 20 ms.
         self.drive(self.home, np.array([1.0, 0, 0, 0]), self.home, np.array([1.0, 0, 0, 0]), CONTROL_S - APPROACH_S)
         _, pen = self.drive(self.home, np.array([1.0, 0, 0, 0]), pos, quat, APPROACH_S)
         for step in range(1, max_steps + 1):
             f = self.wrench() - self.tare
-            if np.linalg.norm(f[:3]) > 100 or np.linalg.norm(f[3:]) > 5:
+            if np.linalg.norm(f[:3]) > F_LIMIT_N or np.linalg.norm(f[3:]) > M_LIMIT_NM:
                 return {"success": False, "steps": step, "pen_m": pen}
-            pc = K_HAT * f  # A = I: away from the contact
-            rot = _mat(quat)
-            new_pos = pos + rot @ (pc[:3] * MM) + np.array([0, 0, -STEP_MM * MM])
-            new_quat = _mul(quat, _quat(pc[3:]))
+            pc = K_HAT * f  # A = I: away from the contact; in the tool frame, the planner's step in the hole's
+            rot = np.zeros(9)
+            self.mj.mju_quat2Mat(rot, quat)
+            new_pos = pos + rot.reshape(3, 3) @ (pc[:3] * MM) + np.array([0, 0, -STEP_MM * MM])
+            new_quat = np.zeros(4)
+            self.mj.mju_mulQuat(new_quat, quat, self._quat(pc[3:]))
             arrived, p = self.drive(pos, quat, new_pos, new_quat, CONTROL_S)
             pen, pos, quat = max(pen, p), new_pos, new_quat
             if arrived:
                 return {"success": True, "steps": step, "pen_m": pen}
         return {"success": False, "steps": max_steps, "pen_m": pen}
-
-
-def _quat(rv: np.ndarray) -> np.ndarray:
-    a = float(np.linalg.norm(rv))
-    return np.array([1.0, 0, 0, 0]) if a == 0 else np.concatenate([[np.cos(a / 2)], np.sin(a / 2) * rv / a])
-
-
-def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
-
-
-def _mat(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def _slerp(a: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:

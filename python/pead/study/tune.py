@@ -349,6 +349,7 @@ class TuneSpec:
 
     def objective(self) -> dict[str, Any]:
         """What the trials' values mean: a resumed study must have been started with the same."""
+        fixed = self.fixed()
         return {"algo": self.algo, "episodes": self.episodes, "mode": self.mode,
                 "extend_at": self.train_config(0, "").extend_at, "preset": self.preset, "env": self.env,
                 "seeds": list(self.seeds), "eval_episodes": self.eval_episodes, "num_envs": self.num_envs,
@@ -356,7 +357,7 @@ class TuneSpec:
                 "space": {k: repr(v) for k, v in space_of(self.algo).items()},
                 # Only when given, so that studies started before the options still resume.
                 **({"also_try": list(self.also_try)} if self.also_try else {}),
-                **({"fixed": self.fixed()} if self.fixed() else {})}
+                **({"fixed": fixed} if fixed else {})}
 
     def queued(self) -> list[tuple[dict[str, Any], dict[str, Any]]]:
         """(values, user attrs) of the trials a new study queues before TPE draws: the
