@@ -10,17 +10,26 @@ if [ -z "$levels" ]; then
     echo "check_cpu_levels: skipped (no x86-64-v3 CPU here)"
     exit 0
 fi
-digest() { "$1" --preset "$2" --episodes 1 --envs 4 | tail -1 | sed 's/.*"digest":"\([0-9a-f]*\)".*/\1/'; }
+# digest BIN PRESET LEVEL: the trajectory digest, after checking that the binary says it was
+# built for LEVEL (its JSON line's `build_level`), so a level whose flags did not reach the
+# build cannot pass as equal.
+digest() {
+    local json built
+    json=$("$1" --preset "$2" --episodes 1 --envs 4 | tail -1)
+    built=$(sed 's/.*"build_level":"\([^"]*\)".*/\1/' <<< "$json")
+    [ "$built" = "$3" ] || { echo "$1 was built for $built, not $3" >&2; exit 1; }
+    sed 's/.*"digest":"\([0-9a-f]*\)".*/\1/' <<< "$json"
+}
 cargo build --release --locked -q -p pead-sim --example throughput
 for level in $levels; do
     RUSTFLAGS="-C target-cpu=$level" CARGO_TARGET_DIR=target/$level \
         cargo build --release --locked -q -p pead-sim --example throughput
 done
 for preset in paper paper-edge hard; do
-    portable=$(digest target/release/examples/throughput "$preset")
+    portable=$(digest target/release/examples/throughput "$preset" portable)
     line="$preset: portable $portable"
     for level in $levels; do
-        d=$(digest "target/$level/release/examples/throughput" "$preset")
+        d=$(digest "target/$level/release/examples/throughput" "$preset" "$level")
         line="$line, $level $d"
         [ "$d" = "$portable" ] || { echo "$line" >&2; echo "the $level build changes results" >&2; exit 1; }
     done

@@ -6,6 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --all-targets --locked
+# The off-by-default experiment of docs/physics.md ("The wrist spring per substep") must keep
+# compiling: its feature also builds the vendored Rapier's substep hook.
+cargo check --release --all-targets --locked -q -p pead-sim --features wrist-substep
 bash scripts/check_cpu_levels.sh
 bash scripts/setup.sh
 bash scripts/check_pythons.sh

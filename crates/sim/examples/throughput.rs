@@ -140,6 +140,24 @@ fn vec_only(config: &SimConfig) {
     );
 }
 
+/// The x86-64 level this binary was compiled for (the highest whose key features are all on):
+/// rates from different levels differ by up to 1.5× with equal digests, so the JSON line says
+/// which one it measured.
+fn build_level() -> &'static str {
+    if cfg!(all(
+        target_feature = "avx512f",
+        target_feature = "avx512bw",
+        target_feature = "avx512dq",
+        target_feature = "avx512vl"
+    )) {
+        "x86-64-v4"
+    } else if cfg!(all(target_feature = "avx2", target_feature = "fma")) {
+        "x86-64-v3"
+    } else {
+        "portable"
+    }
+}
+
 fn main() {
     let (preset, config) = config_from_args();
     if std::env::args().any(|a| a == "--vec-only") {
@@ -195,7 +213,8 @@ fn main() {
     let max_pen = pen1.max(pen2).max(pen_c).max(pen_w);
     println!("max penetration {max_pen:.2} µm; memory {bytes_per_env:.0} B/env");
     println!(
-        "{{\"preset\":\"{preset}\",\"ctrl_steps_per_s_1t\":{r1:.1},\"ctrl_steps_per_s_2t\":{r2:.1},\"reset_us\":{reset_us:.2},\"max_penetration_um\":{max_pen:.3},\"bytes_per_env\":{bytes_per_env:.0},\"physics_free_us\":{free_us:.2},\"physics_contact_us\":{contact_us:.2},\"physics_wedged_us\":{wedged_us:.2},\"digest\":\"{digest:016x}\"}}"
+        "{{\"preset\":\"{preset}\",\"build_level\":\"{}\",\"ctrl_steps_per_s_1t\":{r1:.1},\"ctrl_steps_per_s_2t\":{r2:.1},\"reset_us\":{reset_us:.2},\"max_penetration_um\":{max_pen:.3},\"bytes_per_env\":{bytes_per_env:.0},\"physics_free_us\":{free_us:.2},\"physics_contact_us\":{contact_us:.2},\"physics_wedged_us\":{wedged_us:.2},\"digest\":\"{digest:016x}\"}}",
+        build_level()
     );
 }
 

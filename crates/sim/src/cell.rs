@@ -570,6 +570,16 @@ impl Cell {
         self.wrist.apply(world, &self.info)
     }
 
+    /// The coupling's lagged state (`wrist-outside-solver`, `wrist-substep`).
+    pub fn wrist(&self) -> WristSpring {
+        self.wrist
+    }
+
+    /// Takes the coupling's lagged state after a step (`wrist-substep`: the hook carried it).
+    pub fn set_wrist(&mut self, wrist: WristSpring) {
+        self.wrist = wrist;
+    }
+
     /// After a physics step: puts back the load `before_physics` replaced.
     pub fn after_physics(&self, world: &mut PhysicsWorld, saved: SavedLoad) {
         WristSpring::restore(world, &self.info, saved);

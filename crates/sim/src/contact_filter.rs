@@ -54,9 +54,10 @@ impl ContactFilter {
         self.prev_angvel = b.angvel();
     }
 
-    /// The motion of body `h` that the filter reads, looked up once per manifold.
+    /// The motion of body `h` that the filter reads, looked up once per manifold; `None` for a
+    /// fixed body (the block), which does not move: its points then cost no arithmetic.
     fn motion(&self, bodies: &RigidBodySet, h: Option<RigidBodyHandle>) -> Option<BodyMotion> {
-        let b = h.and_then(|h| bodies.get(h))?;
+        let b = h.and_then(|h| bodies.get(h)).filter(|b| !b.is_fixed())?;
         let tracked = h == Some(self.body);
         Some(BodyMotion {
             linvel: b.linvel(),
@@ -108,22 +109,5 @@ impl PhysicsHooks for ContactFilter {
             let approach = (v1 - v2).dot(n) + (dv1 - dv2).dot(n).max(0.0);
             c.dist <= self.gap_m + reach * approach.max(0.0)
         });
-    }
-}
-
-/// The filters of every cell of a shared world: a pair is filtered by the cell whose peg group
-/// it touches (a pair never touches two cells).
-pub struct CellFilters<'a>(pub &'a [ContactFilter]);
-
-impl PhysicsHooks for CellFilters<'_> {
-    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
-        let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
-        if let Some(f) = self
-            .0
-            .iter()
-            .find(|f| Some(f.body) == b1 || Some(f.body) == b2)
-        {
-            f.modify_solver_contacts(ctx);
-        }
     }
 }

@@ -12,12 +12,12 @@
 
 use crate::cell::{Cell, Order};
 use crate::config::SimConfig;
-use crate::contact_filter::{CellFilters, ContactFilter};
+use crate::contact_filter::ContactFilter;
 use crate::env::StepResult;
 use crate::error::SimError;
 use crate::rapier::prelude::*;
 use crate::scene;
-use crate::wrist::{OUTSIDE_SOLVER, SavedLoad};
+use crate::wrist::{OUTSIDE_SOLVER, PER_SUBSTEP, SavedLoad, SubstepSpring};
 use pead_controller::ConfigError;
 
 /// The most cells one world holds. A colour's bundle fills its 4 lanes only where 4 cells have a
@@ -41,6 +41,8 @@ pub struct SharedWorld {
     before: Vec<ContactFilter>,
     /// Loads replaced by the coupling's spring wrench during a step (`wrist-outside-solver`).
     saved: Vec<Option<SavedLoad>>,
+    /// The cells' couplings as the substep hook applies them (`wrist-substep`).
+    springs: Vec<SubstepSpring>,
 }
 
 impl SharedWorld {
@@ -72,6 +74,7 @@ impl SharedWorld {
             cells,
             before: Vec::with_capacity(MAX_CELLS),
             saved: Vec::with_capacity(MAX_CELLS),
+            springs: Vec::with_capacity(MAX_CELLS),
         };
         for _ in 0..SETTLE_STEPS {
             s.physics_step();
@@ -87,18 +90,31 @@ impl SharedWorld {
     pub fn physics_step(&mut self) {
         self.before.clear();
         self.saved.clear();
+        self.springs.clear();
         for c in &mut self.cells {
             self.before.push(*c.filter());
             let saved = c.before_physics(&mut self.world);
             if OUTSIDE_SOLVER {
                 self.saved.push(saved);
             }
+            if PER_SUBSTEP {
+                self.springs
+                    .push(SubstepSpring::new(&self.world, c.scene(), c.wrist()));
+            }
         }
-        self.world.step_with_events(&CellFilters(&self.before), &());
+        let hooks = CellHooks {
+            filters: &self.before,
+            springs: std::sync::Mutex::new(&mut self.springs),
+        };
+        self.world.step_with_events(&hooks, &());
         for (c, saved) in self.cells.iter().zip(&self.saved) {
             if let Some(saved) = saved {
                 c.after_physics(&mut self.world, *saved);
             }
+        }
+        for (c, s) in self.cells.iter_mut().zip(&self.springs) {
+            s.write_impulses(&mut self.world, c.scene());
+            c.set_wrist(s.state);
         }
     }
 
@@ -155,5 +171,40 @@ impl SharedWorld {
     /// Mutable access to the Rapier world (physics tests drive it directly).
     pub fn world_mut(&mut self) -> &mut PhysicsWorld {
         &mut self.world
+    }
+}
+
+/// The hooks of a shared world's step: the filters of every cell (a pair is filtered by the cell
+/// whose peg group it touches; a pair never touches two cells) and, with `wrist-substep`, the
+/// cells' couplings, applied at every substep (locked once per substep; only the solver's worker
+/// 0 runs the hook).
+struct CellHooks<'a> {
+    /// One filter per cell.
+    filters: &'a [ContactFilter],
+    /// One coupling per cell (empty unless `wrist-substep`).
+    #[cfg_attr(not(feature = "wrist-substep"), allow(dead_code))]
+    springs: std::sync::Mutex<&'a mut [SubstepSpring]>,
+}
+
+impl PhysicsHooks for CellHooks<'_> {
+    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
+        if let Some(f) = self
+            .filters
+            .iter()
+            .find(|f| Some(f.body) == b1 || Some(f.body) == b2)
+        {
+            f.modify_solver_contacts(ctx);
+        }
+    }
+
+    #[cfg(feature = "wrist-substep")]
+    fn substep(&self, ctx: &mut crate::rapier::dynamics::SubstepContext) {
+        // A poisoned lock means a panic inside the solver, which has already unwound.
+        if let Ok(mut springs) = self.springs.lock() {
+            for s in springs.iter_mut() {
+                s.substep(ctx);
+            }
+        }
     }
 }

@@ -18,7 +18,11 @@ fn a_tilt_about_the_tips_moves_the_sensor_point_so_the_tips_stay() {
     assert_eq!(d, c.geometry.tool_length_mm + c.geometry.peg_length_mm);
     let x = commanded_x_mm(c, theta);
     // Tip = sensor point + R·(0, 0, −d): its x is x − d·sin θ.
-    assert!((x - d * theta.sin()).abs() < 1e-9, "{x} vs {}", d * theta.sin());
+    assert!(
+        (x - d * theta.sin()).abs() < 1e-9,
+        "{x} vs {}",
+        d * theta.sin()
+    );
 }
 
 #[test]
