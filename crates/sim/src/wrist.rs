@@ -400,11 +400,9 @@ impl SubstepSpring {
             im: to_f64(im),
             iinv: ii.map(|r| r.map(from_real)),
         };
-        if ctx.substep == 0 || self.lin.is_none() {
-            self.lin = Some(Linearised::new(&inp));
-        }
         let du_other = self.state.du_other(inp.u, self.g, h);
-        let Some(lin) = &self.lin else { return };
+        // A spring is built afresh for every physics step, so the first substep linearises.
+        let lin = self.lin.get_or_insert_with(|| Linearised::new(&inp));
         let (lambda, _, du) = lin.impulse(&inp, du_other);
         self.state.prev_u = Some(inp.u);
         self.state.prev_du_spring = du;
