@@ -57,31 +57,34 @@ def test_auto_extension_fires_on_a_plateau(tmp_path):
     assert [r["action_dim"] for r in rows[:4]] == [3] * 4 and rows[-1]["action_dim"] == 6
 
 
-# Correlated noise (noise_rho), so the resume also needs the noise's state from the checkpoint.
+# The Python API as a user calls it: DDPG's defaults (the paper's values), one thread.
 SCRIPT = """
 import sys
 from pead.agents.ddpg import DDPGConfig, train
 from pead.learn.settings import TrainConfig
-train(TrainConfig(mode="pead", episodes=40, extend_at="12", num_envs=3, threads=1, out=sys.argv[1],
-                  checkpoint_every=8), DDPGConfig(learning_starts_episode=2, batch_size=16, noise_rho=0.5), resume=True)
+train(TrainConfig(mode="pead", episodes=44, extend_at="36", num_envs=2, threads=1, out=sys.argv[1],
+                  checkpoint_every=3), DDPGConfig(), resume=True)
 """
 
 
+@pytest.mark.slow
+@pytest.mark.timeout(300)
 def test_a_run_killed_by_sigkill_resumes_bit_identically(tmp_path):
     ref, cut = tmp_path / "ref", tmp_path / "cut"
     subprocess.run([sys.executable, "-c", SCRIPT, str(ref)], check=True)
     proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(cut)])
-    # Kill it mid-run, after a checkpoint that already holds learning updates.
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(progress_rows(cut) if (cut / "progress.csv").exists() else []) < 19:
-        time.sleep(0.02)
+    # Killed after updates have started (episode 30) and after the extension (36).
+    kill_after = int(np.random.default_rng(48).integers(38, 42))
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and len(progress_rows(cut) if (cut / "progress.csv").exists() else []) < kill_after:
+        time.sleep(0.01)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     from pead.learn.checkpoint import load_checkpoint
 
     state = load_checkpoint(cut / "checkpoint.pt")
-    assert not state["complete"] and 16 <= len(state["rows"]) < 40, len(state["rows"])
+    assert not state["complete"] and 36 <= len(state["rows"]) < 44, len(state["rows"])
     assert state["stage"] == 1, "the checkpoint is past the extension"
     subprocess.run([sys.executable, "-c", SCRIPT, str(cut)], check=True)
     assert progress_rows(cut) == progress_rows(ref)
-    assert len(progress_rows(ref)) == 40
+    assert len(progress_rows(ref)) == 44

@@ -1,8 +1,14 @@
 """Sweeps: spec parsing and validation, the specs that ship with pead, skip-finished resume, a
-real tiny sweep reported end to end, its compact archive, and a tiny sweep on a local Ray instance."""
+real tiny sweep reported end to end, its compact archive, a tiny sweep on a local Ray instance, and
+a sweep killed by SIGKILL and relaunched ending as an uninterrupted one."""
 
 import json
+import os
+import signal
+import subprocess
+import sys
 import textwrap
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -217,3 +223,45 @@ def test_a_spec_error_names_the_file(tmp_path):
         load_spec(path)
     with pytest.raises(ConfigError, match="nope.toml"):
         load_spec(tmp_path / "nope.toml")
+
+
+#: One run of DDPG's default profile, killed after its first updates (episode 30) and after
+#: its extension.
+RESUMABLE = """
+name = "resumable"
+[base]
+episodes = 42
+extend_at = "34"
+num_envs = 2
+eval_episodes = 2
+[[grid]]
+algo = "ddpg"
+mode = "pead"
+seed = 3
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(400)
+def test_a_sweep_killed_by_sigkill_and_relaunched_ends_as_an_uninterrupted_one(tmp_path):
+    path = spec(tmp_path, RESUMABLE)
+    cmd = [sys.executable, "-m", "pead.cli", "sweep", str(path), "--out"]
+    subprocess.run([*cmd, str(tmp_path / "ref")], check=True, capture_output=True)
+    (name,) = [p.name for p in (tmp_path / "ref" / "runs").iterdir()]
+    progress = tmp_path / "cut" / "runs" / name / "progress.csv"
+    # Its own process group: the kill takes the sweep and its workers, as kill -9 of a job does.
+    proc = subprocess.Popen([*cmd, str(tmp_path / "cut")], stdout=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 200
+    while proc.poll() is None and time.monotonic() < deadline:
+        if progress.exists() and len(progress.read_text().splitlines()) > 38:  # header + 38 rows
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, "the sweep ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "cut" / "runs" / name / "summary.json").exists()
+    subprocess.run([*cmd, str(tmp_path / "cut")], check=True, capture_output=True)
+    ref, cut = (RunDir(tmp_path / d / "runs" / name) for d in ("ref", "cut"))
+    assert cut.progress()["reward"].tolist() == ref.progress()["reward"].tolist()
+    evals = [json.loads((d.path / "eval.json").read_text()) for d in (ref, cut)]
+    assert evals[1] == evals[0]

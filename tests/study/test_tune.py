@@ -73,9 +73,17 @@ def test_tune_writes_a_profile_that_train_profile_tuned_then_uses(tmp_path, monk
     assert f"holds the trials of study '{STUDY}'" in capsys.readouterr().err
 
 
+def _finished(out):
+    state = optuna.trial.TrialState
+    return [(t.params, t.value) for t in _study(out).trials if t.state == state.COMPLETE]
+
+
 def test_a_search_killed_by_sigkill_resumes_without_losing_or_rerunning_a_finished_trial(tmp_path):
-    out = tmp_path / "tune"
-    cmd = [sys.executable, "-m", "pead.cli", "tune", *TINY, "--budget", "4", "--out", str(out)]
+    # From DDPG's default profile (the tuned one), as a user's search starts.
+    out, whole = tmp_path / "tune", tmp_path / "uninterrupted"
+    cmd = [sys.executable, "-m", "pead.cli", "tune", *TINY, "--budget", "4", "--start-from", "tuned", "--out"]
+    subprocess.run([*cmd, str(whole)], check=True, capture_output=True, timeout=120)
+    cmd = [*cmd, str(out)]
     # Its own process group: the kill takes the search and its trial processes, as kill -9 of a job does.
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.time() + 90
@@ -125,6 +133,11 @@ def test_a_search_killed_by_sigkill_resumes_without_losing_or_rerunning_a_finish
         assert len(retry) == 1 and {k: retry[0].params[k] for k in dead} == dead
         assert retry[0].user_attrs["run_dir"] == str(out / "trials" / str(n))
         assert f"trial {n}: its search was killed; marked failed" in res.stdout
+    # And it ends as the uninterrupted search: the same trials, values and chosen profile.
+    assert _finished(out) == _finished(whole)
+    chosen = [{k: v for k, v in registry.read_profiles(d / "profile.toml")["ddpg"].items() if k != "search"}
+              for d in (out, whole)]
+    assert chosen[0] and chosen[0] == chosen[1]
 
 
 def test_a_study_whose_schema_another_process_created_first_is_opened_again(tmp_path, monkeypatch):

@@ -216,3 +216,58 @@ fn snapshot_refuses_episodes_without_a_seed_and_restore_detects_a_diverging_repl
     let err = sim.restore(&snap).unwrap_err().to_string();
     assert!(err.contains("replay diverged"), "{err}");
 }
+
+/// Resets enough for a leak to show: each reset used to leave ~3-10 of a body's 128 solver
+/// colour bits set (its removed pairs kept them), so after ~20 resets the peg group's colours
+/// saturated and its pairs fell back to the sequential solver in edge order, which depends on
+/// the world's history (issue 48: a resumed run diverged from the uninterrupted one).
+const LONG_HISTORY_EPISODES: u64 = 60;
+
+#[test]
+fn an_env_reset_many_times_is_bitwise_a_fresh_env() {
+    let mut reused = AssemblyEnv::new(SimConfig::paper()).unwrap();
+    for seed in 0..LONG_HISTORY_EPISODES {
+        env_trajectory(&mut reused, 500 + seed, seed as usize);
+    }
+    let mut fresh = AssemblyEnv::new(SimConfig::paper()).unwrap();
+    for seed in [42, 43, 44] {
+        assert_eq!(
+            env_trajectory(&mut reused, seed, 0),
+            env_trajectory(&mut fresh, seed, 0),
+            "seed {seed}"
+        );
+    }
+}
+
+/// Observation and reward bits of `periods` autoreset steps of a 2-env batch.
+fn long_run(sim: &mut VecSim, from: u32, periods: u32) -> Vec<u64> {
+    (from..from + periods)
+        .flat_map(|t| step_bits(sim, t))
+        .collect()
+}
+
+#[test]
+fn world_mates_leave_no_trace_over_many_autoresets() {
+    // One world of two cells against two worlds of one: the grouping threads choose.
+    let mut shared = VecSim::new(SimConfig::paper(), 2, 1).unwrap();
+    let mut apart = VecSim::new(SimConfig::paper(), 2, 2).unwrap();
+    assert_eq!((shared.worlds(), apart.worlds()), (1, 2));
+    shared.reset(&[5, 6]).unwrap();
+    apart.reset(&[5, 6]).unwrap();
+    let periods = 30 * LONG_HISTORY_EPISODES as u32;
+    assert_eq!(long_run(&mut shared, 0, periods), long_run(&mut apart, 0, periods));
+}
+
+#[test]
+fn a_snapshot_after_many_episodes_restores_bit_identically() {
+    let mut original = VecSim::new(SimConfig::paper(), 2, 1).unwrap();
+    original.reset(&[21, 22]).unwrap();
+    let periods = 30 * LONG_HISTORY_EPISODES as u32;
+    long_run(&mut original, 0, periods);
+    let snap = original.snapshot().unwrap();
+    assert!(snap.iter().all(|s| s.episodes >= 20), "{:?}", snap.iter().map(|s| s.episodes).collect::<Vec<_>>());
+    let expected = long_run(&mut original, periods, 200);
+    let mut resumed = VecSim::new(SimConfig::paper(), 2, 1).unwrap();
+    resumed.restore(&snap).unwrap();
+    assert_eq!(long_run(&mut resumed, periods, 200), expected);
+}

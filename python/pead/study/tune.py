@@ -9,7 +9,7 @@ How a search runs:
   objective is (learner, schedule, preset, seeds, search space); resuming it with another is a
   ``ConfigError``.
 - **A trial is ordinary training runs.** Its hyperparameters are drawn from ``SPACES[algo]`` by a
-  seeded TPE sampler (ask/tell), and it trains one run per search seed through the learner's
+  TPE sampler seeded by the trial's place in the search (ask/tell; ``trial_sampler``), and it trains one run per search seed through the learner's
   ``Algo.train``, each in its own process, into ``OUT/trials/N/sSEED`` (a normal run
   directory: settings, progress.csv, checkpoint, TensorBoard, and ``tune.log``).
 - **Pruning on training reward.** The driver reads the runs' progress.csv and reports the mean
@@ -633,10 +633,19 @@ def open_study(spec: TuneSpec) -> Any:
     if not study.trials:
         for values, attrs in spec.queued():
             study.enqueue_trial(values, user_attrs=attrs)
-    # Seeded by the study's length too, so a resumed search does not redraw the first trials.
-    study.sampler = optuna.samplers.TPESampler(seed=spec.seed + len(study.trials), constant_liar=True)
+    study.sampler = trial_sampler(spec, study, len(study.trials))
     study.pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=spec.episodes // 3)
     return study
+
+
+def trial_sampler(spec: TuneSpec, study: Any, number: int) -> Any:
+    """The TPE sampler that draws trial ``number``'s values, seeded by its place in the search
+    (trials killed and queued again do not count), so a search killed and resumed draws what
+    the uninterrupted one would have: TPE reads the finished trials, and the seed is the same.
+    With ``--workers 1``; with more, which trials are finished at each draw depends on timing."""
+    killed = sum(1 for t in study.get_trials(deepcopy=False)
+                 if "retry_of" in t.user_attrs and int(t.user_attrs["retry_of"]) < number)
+    return _optuna().samplers.TPESampler(seed=spec.seed + number - killed, constant_liar=True)
 
 
 def fail_dead_trials(study: Any, log: Any = print) -> int:
@@ -660,7 +669,7 @@ def fail_dead_trials(study: Any, log: Any = print) -> int:
         retries = int(attrs.get("retries", 0))
         if retries < MAX_RETRIES:
             study.enqueue_trial(t.params, user_attrs={"run_of": int(attrs.get("run_of", t.number)),
-                                                      "retries": retries + 1})
+                                                      "retries": retries + 1, "retry_of": t.number})
         log(f"trial {t.number}: its search was killed; marked failed"
             + (", queued again (continues its runs)" if retries < MAX_RETRIES else f", after {retries} retries dropped"))
     return n
@@ -699,7 +708,9 @@ def tune(spec: TuneSpec, write_profile: bool = False, log: Any = print) -> TuneR
         while True:
             c = _counts(study)
             while len(live) < spec.workers and c["complete"] + c["pruned"] + c["running"] < spec.budget:
-                live.append(_Live(study.ask(), spec, ctx))
+                trial = study.ask()
+                study.sampler = trial_sampler(spec, study, trial.number)  # read by the trial's draws
+                live.append(_Live(trial, spec, ctx))
                 c["running"] += 1
             if not live:
                 if c["complete"] + c["pruned"] >= spec.budget:
