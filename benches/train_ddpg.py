@@ -4,6 +4,7 @@ one JSON line: ``ddpg_updates_per_s``, ``ddpg_updates_per_s_busy``, ``pead_ddpg_
 ``pead_ddpg_opt_s``. Torch runs with the training default, ``TrainConfig.torch_threads``.
 
     .venv/bin/python benches/train_ddpg.py [--episodes 300] [--torch-threads N] [--updates-only]
+    .venv/bin/python benches/train_ddpg.py --episodes 4 --updates 20     # the suite's tiny size
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import time
 import numpy as np
 import torch
 
-from pead.agents.ddpg import DDPGAgent, DDPGConfig, TrainConfig, train
+from pead.agents.ddpg import DDPGAgent, DDPGConfig, train
+from pead.learn.settings import TrainConfig
 
 
 def updates_per_s(n: int = 2000) -> float:
@@ -35,12 +37,12 @@ def updates_per_s(n: int = 2000) -> float:
     return n / (time.perf_counter() - t)
 
 
-def busy_updates_per_s() -> float:
+def busy_updates_per_s(n: int = 2000) -> float:
     """Updates/s while a spinning process occupies one core, as on a shared machine."""
     spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
         time.sleep(0.5)
-        return updates_per_s()
+        return updates_per_s(n)
     finally:
         spinner.kill()
         spinner.wait()
@@ -51,11 +53,12 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=300)
     p.add_argument("--torch-threads", type=int, default=TrainConfig().torch_threads,
                    help="torch threads (default: the training default)")
+    p.add_argument("--updates", type=int, default=2000, help="timed updates per measurement (default 2000)")
     p.add_argument("--updates-only", action="store_true", help="skip the PEAD-DDPG run")
     args = p.parse_args()
     torch.set_num_threads(args.torch_threads)
-    ups = updates_per_s()
-    busy = busy_updates_per_s()
+    ups = updates_per_s(args.updates)
+    busy = busy_updates_per_s(args.updates)
     print(f"DDPG updates (batch 64, 32-unit nets, CPU, {torch.get_num_threads()} torch thread(s)): "
           f"{ups:.0f}/s quiet, {busy:.0f}/s with one core busy ({busy / ups:.2f}x)")
     if args.updates_only:

@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# Every x86-64 level this CPU supports (scripts/cpu_level.sh --all: x86-64-v3, AVX2 + FMA;
-# x86-64-v4, AVX-512) must give the portable build's trajectories bit for bit: builds the
-# throughput example at each level and compares the digests of the same episodes on three
-# plants. Skipped where the CPU supports no level above the portable one.
+# The x86-64 level this CPU adds (scripts/cpu_level.sh: x86-64-v4 with AVX-512, x86-64-v3 with
+# AVX2 + FMA), the one scripts/setup.sh builds the extension for, must give the portable
+# build's trajectories bit for bit: builds the throughput example at that level, in setup.sh's
+# target directory (target/LEVEL, so what setup built is reused), and compares the digests of
+# the same episodes on three plants. `--all`: every level the CPU supports. Skipped where the
+# CPU supports no level above the portable one.
+#   bash scripts/check_cpu_levels.sh [--all]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-levels=$(bash scripts/cpu_level.sh --all)
+levels=$(bash scripts/cpu_level.sh ${1:+"$1"})
 if [ -z "$levels" ]; then
     echo "check_cpu_levels: skipped (no x86-64-v3 CPU here)"
     exit 0

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Installs pead as a user would, on every CPython 3.10-3.13 on this machine: `pip install .` from
-# the source tree (PEP 517 through maturin, no `maturin develop`) into a fresh venv, the wheel that
-# pip builds the same way into fresh venvs of the other interpreters, then scripts/smoke.py in
-# each. Also checks that `maturin sdist` builds. torch is left out of these venvs (a 5 GB install
-# each): the env layer must work without it. Needs .venv (scripts/setup.sh) for pip and maturin.
+# Installs pead as a user would, on every CPython 3.10-3.13 on this machine: one wheel, built from
+# the source tree as `pip install .` builds it (PEP 517 through maturin, no `maturin develop`; in
+# target/, so the release build that `cargo test --release` left is reused), installed into a
+# fresh venv of each interpreter, then scripts/smoke.py in each. The wheel is abi3 (one for
+# 3.10-3.13) and stays in target/wheels, where tests/test_install.py installs it too. Also checks
+# that `maturin sdist` builds. torch is left out of these venvs (a 5 GB install each): the env
+# layer must work without it. Needs .venv (scripts/setup.sh) for pip and maturin.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
@@ -29,7 +31,10 @@ if [ ${#pythons[@]} -eq 0 ]; then
 fi
 echo "interpreters: ${pythons[*]}"
 
-wheel=""
+rm -rf target/wheels
+.venv/bin/pip wheel -q --no-deps . -w target/wheels
+wheel=$(ls target/wheels/pead-*.whl)
+echo "wheel: $wheel"
 for py in "${pythons[@]}"; do
     v=$("$py" -c 'import sys; print("%d.%d" % sys.version_info[:2])')
     venv="$work/venv-$v"
@@ -37,13 +42,6 @@ for py in "${pythons[@]}"; do
     "$venv/bin/pip" install -q --upgrade pip
     extra=(); [ "$v" = 3.10 ] && extra=(tomli)
     "$venv/bin/pip" install -q "${deps[@]}" "${extra[@]}"
-    if [ -z "$wheel" ]; then
-        # The first interpreter installs from source, exactly `pip install .`, minus torch.
-        "$venv/bin/pip" install -q --no-deps .
-        "$venv/bin/pip" wheel -q --no-deps . -w "$work/wheel"
-        wheel=$(ls "$work"/wheel/pead-*.whl)
-    else
-        "$venv/bin/pip" install -q --no-deps "$wheel"
-    fi
+    "$venv/bin/pip" install -q --no-deps "$wheel"
     "$venv/bin/python" scripts/smoke.py
 done

@@ -156,12 +156,16 @@ def test_sigint_interrupts_a_long_native_call_within_two_seconds(tmp_path, _fore
     with _ctrl_c_after(0.3, tmp_path / "a") as press, pytest.raises(KeyboardInterrupt):
         AssemblyVecEnv(num_envs=2000, threads=1, config=slow)
     assert press.latency_s < 2.0, f"construction interrupted {press.latency_s:.2f} s after Ctrl-C"
-    env = AssemblyVecEnv(num_envs=16, threads=1, config=slow)
+    # A step of 128 such envs (8 worlds of 16, ~0.36 s each) takes ~3 s, so the press lands inside
+    # the first step's native call, not in the Python between two steps (16 envs, one world,
+    # took 0.36 s a step: a press there was answered by Python and left the batch open).
+    n = 128
+    env = AssemblyVecEnv(num_envs=n, threads=1, config=slow)
     env.reset(seed=0)
     with _ctrl_c_after(0.3, tmp_path / "b") as press, pytest.raises(KeyboardInterrupt):
-        for _ in range(10_000):  # each step of 16 such worlds takes seconds
-            env.step(np.zeros((16, 6), np.float32))
+        for _ in range(10_000):
+            env.step(np.zeros((n, 6), np.float32))
     assert press.latency_s < 2.0, f"stepping interrupted {press.latency_s:.2f} s after Ctrl-C"
     # A half-done step leaves the batch inconsistent: it is closed, not silently corrupt.
     with pytest.raises(ClosedError):
-        env.step(np.zeros((16, 6), np.float32))
+        env.step(np.zeros((n, 6), np.float32))

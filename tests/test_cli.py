@@ -53,6 +53,7 @@ def test_every_preset_is_a_cli_choice():
         main(["train", "--preset", "nope"])
 
 
+@pytest.mark.slow
 def test_record_writes_a_rerun_file_and_a_gif_per_corner(tmp_path, capsys):
     rrd, vid = tmp_path / "k.rrd", tmp_path / "vid"
     assert main(["record", "--preset", "paper-isotropic", "--rerun", str(rrd), "--video", str(vid)]) == 0
@@ -62,6 +63,7 @@ def test_record_writes_a_rerun_file_and_a_gif_per_corner(tmp_path, capsys):
         main(["record", "--action", "0,0,0"])
 
 
+@pytest.mark.slow
 def test_eval_of_a_run_records_its_policy_to_rerun(tmp_path, capsys):
     out, rrd = tmp_path / "run", tmp_path / "run.rrd"
     assert main(["train", "--mode", "pead", "--extend-at", "1", "--episodes", "2", "--num-envs", "2",

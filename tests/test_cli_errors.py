@@ -109,6 +109,7 @@ def test_a_mistake_is_one_line_naming_the_culprit_and_exit_code_2(case, trained,
     assert culprit in lines[0] and "Traceback" not in err, lines[0]
 
 
+@pytest.mark.slow
 def test_pead_debug_shows_the_traceback_instead(tmp_path):
     env = {**os.environ, "PEAD_DEBUG": "1"}
     r = subprocess.run([sys.executable, "-m", "pead.cli", "eval", str(tmp_path / "nope")], capture_output=True,

@@ -130,7 +130,7 @@ def test_reset_with_errors_starts_from_the_given_corner_deterministically():
 
     err = np.array([[0.2, 0.2, 0.2, *np.radians([0.5] * 3)], [-0.2, -0.2, -0.2, *np.radians([-0.5] * 3)]])
     # paper-edge turns the error about the sensor point, so the commanded sensor pose is the
-    # error itself (the cited cell turns it about the tips: tests/initial_error.rs).
+    # error itself (the cited cell turns it about the tips: tests/physics/initial_error.rs).
     sim = _native.VecSim(2, preset="paper-edge")
     a, b = sim.reset_with_errors(err), sim.reset_with_errors(err)
     np.testing.assert_array_equal(a, b)
@@ -205,7 +205,7 @@ def test_contact_impulses_balance_the_sensor_against_a_frictionless_wall():
     force = (c["normal"] * c["impulse_n_s"][:, None] / cfg.physics.dt_s).sum(0)
     sensor = obs[0, 6:9]
     assert sensor[0] < -3, "the wall pushes the pegs back in −x"
-    # The tolerance of crates/sim/tests/contact.rs: 1 % or 0.05 N per axis (obs are float32).
+    # The tolerance of crates/sim/tests/physics/contact.rs: 1 % or 0.05 N per axis (obs are float32).
     assert np.all(np.abs(force - sensor) <= np.maximum(0.01 * np.abs(force), 0.05)), (force, sensor)
     with pytest.raises(ActionError, match="env index 1"):
         env.contacts(1)

@@ -1,8 +1,10 @@
-"""pead installed as a user installs it finds its own data: ``pip install .`` into a fresh venv,
-then ``pead reproduce --dry-run`` run outside the clone lists the paper study's runs from the
-spec shipped inside the package. Slow-ish: pip builds the Rust core (seconds once ``target/``
-is warm, a few minutes from cold)."""
+"""pead installed as a user installs it finds its own data: installed into a fresh venv, ``pead
+reproduce --dry-run`` run outside the clone lists the paper study's runs from the spec shipped
+inside the package. It installs the wheel ``PEAD_WHEEL`` names (``scripts/test.sh`` passes the
+one ``scripts/check_pythons.sh`` built), else ``pip install .`` (pip builds the Rust core:
+seconds once ``target/`` is warm, a few minutes from cold)."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -14,9 +16,13 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_an_installed_pead_reproduces_the_paper_study_from_its_packaged_spec(tmp_path):
-    if shutil.which("cargo") is None:
+    wheel = os.environ.get("PEAD_WHEEL", "")
+    if wheel and not Path(wheel).is_file():
+        pytest.fail(f"PEAD_WHEEL={wheel}: no such wheel")
+    if not wheel and shutil.which("cargo") is None:
         pytest.skip("pip builds pead's Rust core: needs cargo")
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
@@ -27,8 +33,8 @@ def test_an_installed_pead_reproduces_the_paper_study_from_its_packaged_spec(tmp
     # nothing downloads; a path in a .pth comes after the venv's own, so the fresh pead wins,
     # and the .pth files there (this checkout's editable install) are not read.
     (site / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", str(REPO)],
-                   check=True, cwd=tmp_path)
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", *([wheel] if wheel else
+                    ["--no-build-isolation", str(REPO)])], check=True, cwd=tmp_path)
     env = {"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(tmp_path)}
     found = subprocess.run([str(py), "-c", "import pead; print(pead.__file__)"], capture_output=True, text=True,
                            check=True, cwd=tmp_path, env=env).stdout

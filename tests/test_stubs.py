@@ -3,6 +3,10 @@
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = pytest.mark.slow
+
 
 def test_native_stub_matches_runtime():
     r = subprocess.run([sys.executable, "-m", "mypy.stubtest", "pead._native"], capture_output=True, text=True)

@@ -21,6 +21,7 @@ def _flat(net: torch.nn.Module) -> torch.Tensor:
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
+@pytest.mark.slow
 def test_a_held_update_moves_the_critic_and_not_the_actor(name):
     cfg = agents.get(name).config({**FAST, **({"policy_delay": 1} if name == "td3" else {})})
     agent = AGENTS[name](12, 6, 0.8, cfg, 0)
@@ -34,6 +35,7 @@ def test_a_held_update_moves_the_critic_and_not_the_actor(name):
     assert not torch.equal(actor1, _flat(agent.actor))
 
 
+@pytest.mark.slow
 def test_a_run_holds_its_actor_after_the_extension_and_not_before_or_beyond(tmp_path):
     # Extended after episode 2 with a 3-episode hold, the actor trains again from episode 5: a
     # run stopped at episode 3 and one stopped at 4 end with the same actor; without the hold,

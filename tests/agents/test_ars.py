@@ -115,6 +115,7 @@ def test_every_ars_mode_trains(tmp_path, mode, dims, policy):
 
 
 @pytest.mark.parametrize("policy", ["bias", "linear"])
+@pytest.mark.slow
 def test_ars_resume_continues_bit_identically(tmp_path, monkeypatch, policy):
     # The normaliser's sums and the search's stream are in the checkpoint, and the pair counter
     # picks up the episode seeds where the cut run left them.

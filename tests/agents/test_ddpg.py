@@ -62,7 +62,7 @@ SCRIPT = """
 import sys
 from pead.agents.ddpg import DDPGConfig, train
 from pead.learn.settings import TrainConfig
-train(TrainConfig(mode="pead", episodes=44, extend_at="36", num_envs=2, threads=1, out=sys.argv[1],
+train(TrainConfig(mode="pead", episodes=38, extend_at="32", num_envs=2, threads=1, out=sys.argv[1],
                   checkpoint_every=3), DDPGConfig(), resume=True)
 """
 
@@ -71,10 +71,10 @@ train(TrainConfig(mode="pead", episodes=44, extend_at="36", num_envs=2, threads=
 @pytest.mark.timeout(300)
 def test_a_run_killed_by_sigkill_resumes_bit_identically(tmp_path):
     ref, cut = tmp_path / "ref", tmp_path / "cut"
-    subprocess.run([sys.executable, "-c", SCRIPT, str(ref)], check=True)
+    whole = subprocess.Popen([sys.executable, "-c", SCRIPT, str(ref)])  # beside the killed one
     proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(cut)])
-    # Killed after updates have started (episode 30) and after the extension (36).
-    kill_after = int(np.random.default_rng(48).integers(38, 42))
+    # Killed after updates have started (episode 30) and after the extension (32).
+    kill_after = int(np.random.default_rng(48).integers(34, 37))
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and len(progress_rows(cut) if (cut / "progress.csv").exists() else []) < kill_after:
         time.sleep(0.01)
@@ -83,8 +83,9 @@ def test_a_run_killed_by_sigkill_resumes_bit_identically(tmp_path):
     from pead.learn.checkpoint import load_checkpoint
 
     state = load_checkpoint(cut / "checkpoint.pt")
-    assert not state["complete"] and 36 <= len(state["rows"]) < 44, len(state["rows"])
+    assert not state["complete"] and 32 <= len(state["rows"]) < 38, len(state["rows"])
     assert state["stage"] == 1, "the checkpoint is past the extension"
     subprocess.run([sys.executable, "-c", SCRIPT, str(cut)], check=True)
+    assert whole.wait(timeout=240) == 0
     assert progress_rows(cut) == progress_rows(ref)
-    assert len(progress_rows(ref)) == 44
+    assert len(progress_rows(ref)) == 38

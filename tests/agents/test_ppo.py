@@ -73,6 +73,7 @@ def test_every_ppo_mode_trains(tmp_path, mode, dims):
 
 @pytest.mark.parametrize("extra", [{}, {"exploration": "sde", "sde_sample_steps": 5}, {"mean_bias_lr": 1e-3}],
                          ids=["paper", "sde", "mean_bias_lr"])
+@pytest.mark.slow
 def test_ppo_resume_continues_bit_identically(tmp_path, monkeypatch, extra):
     # gSDE's matrices and their stream are in the checkpoint (redrawn at episode ends and every
     # 5 steps), and so is an actor optimizer with the mean's bias in a group of its own.

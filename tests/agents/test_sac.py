@@ -79,12 +79,14 @@ def test_sac_refuses_a_mapping_its_squash_cannot_follow():
 
 
 @pytest.mark.parametrize("mode, dims", [("3d", [3] * 4), ("6d", [6] * 4), ("pead", [3, 3, 6, 6])])
+@pytest.mark.slow
 def test_every_sac_mode_trains_through_the_cli(tmp_path, monkeypatch, mode, dims):
     assert ALGOS["sac"] is sac.ALGO
     trains_through_the_cli(tmp_path, monkeypatch, "sac", mode, dims)
 
 
 @pytest.mark.parametrize("extend_noise", ["split", "inside"])
+@pytest.mark.slow
 def test_sac_resume_after_a_stop_is_bit_identical(tmp_path, monkeypatch, extend_noise):
     resume_is_bit_identical(tmp_path, monkeypatch, sac.train, SACConfig(**FAST, extend_noise=extend_noise))
 

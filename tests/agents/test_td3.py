@@ -62,10 +62,12 @@ def test_td3_moves_actor_and_targets_only_every_second_update():
 
 
 @pytest.mark.parametrize("mode, dims", [("3d", [3] * 4), ("6d", [6] * 4), ("pead", [3, 3, 6, 6])])
+@pytest.mark.slow
 def test_every_td3_mode_trains_through_the_cli(tmp_path, monkeypatch, mode, dims):
     assert ALGOS["td3"] is td3.ALGO
     trains_through_the_cli(tmp_path, monkeypatch, "td3", mode, dims)
 
 
+@pytest.mark.slow
 def test_td3_resume_after_a_stop_is_bit_identical(tmp_path, monkeypatch):
     resume_is_bit_identical(tmp_path, monkeypatch, td3.train, TD3Config(**FAST))

@@ -60,6 +60,7 @@ def test_the_trace_round_trips_through_its_state_dict():
     assert [len(e) for e in copy._open] == [len(e) for e in trace._open]
 
 
+@pytest.mark.slow
 def test_a_ddpg_run_logs_the_diagnostics_to_progress_csv(tmp_path):
     from pead.agents.ddpg import DDPGConfig, train
     from pead.learn.settings import TrainConfig
@@ -75,6 +76,7 @@ def test_a_ddpg_run_logs_the_diagnostics_to_progress_csv(tmp_path):
     assert 0.0 <= float(rows[-1]["unexpressed_grad"]) <= 1.0
 
 
+@pytest.mark.slow
 def test_a_ppo_run_logs_its_policy_spread_and_value_against_the_return(tmp_path):
     from pead.agents.ppo import PPOConfig, train
     from pead.learn.settings import TrainConfig

@@ -38,6 +38,7 @@ def _run(out: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow
 def test_pinned_pead_ddpg_run_reproduces_the_fixture_rewards(tmp_path):
     header, expected = _read(FIXTURE)
     cpu = torch.backends.cpu.get_cpu_capability()

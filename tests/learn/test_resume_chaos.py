@@ -27,24 +27,29 @@ from tiny_runs import progress_rows
 
 pytestmark = pytest.mark.slow
 
-EPISODES, EXTEND_AT, SEED = 50, 36, 3
+EXTEND_AT, SEED = 32, 3
 TRAIN = [sys.executable, "-m", "pead.cli", "train"]
-ARGS = ["--mode", "pead", "--episodes", str(EPISODES), "--extend-at", str(EXTEND_AT), "--num-envs", "2",
-        "--seed", str(SEED), "--checkpoint-every", "3"]
-#: The episode by which each learner's default profile has made its first update: the
-#: off-policy profiles' ``learning_starts_episode``, PPO's first 64-step rollout of 2 envs, ARS's
-#: first iteration of 2 x 8 episodes.
-FIRST_UPDATE = {"ddpg": 30, "td3": 30, "sac": 30, "ppo": 3, "ars": 16}
+#: Per learner (its default profile): the run's episodes, the episode by which it has made its
+#: first update (the off-policy profiles' ``learning_starts_episode``, PPO's first 64-step
+#: rollout of 2 envs, ARS's first iteration of 2 x 8 episodes), and the first row after which a
+#: checkpoint holds the extended learner (ARS checkpoints between iterations: at 48).
+RUNS = {"ddpg": (42, 30, 34), "td3": (42, 30, 34), "sac": (42, 30, 34), "ppo": (42, 3, 34), "ars": (52, 16, 49)}
 #: Seeds the kill points: the same three every run, so a CI failure reproduces.
 KILL_SEED = 48
 
 
+def args(algo: str) -> list[str]:
+    return ["--algo", algo, "--mode", "pead", "--episodes", str(RUNS[algo][0]), "--extend-at", str(EXTEND_AT),
+            "--num-envs", "2", "--seed", str(SEED), "--checkpoint-every", "3"]
+
+
 def kill_points(algo: str) -> list[int]:
     """Progress rows after which to kill: one before the first update, one after it and
-    before the extension, one after the extension."""
-    rng = np.random.default_rng([KILL_SEED, list(FIRST_UPDATE).index(algo)])
-    start = FIRST_UPDATE[algo]
-    windows = [(1, max(1, start - 2)), (start + 1, EXTEND_AT - 1), (EXTEND_AT + 2, EPISODES - 2)]
+    before the extension, one after a checkpoint of the extended learner."""
+    rng = np.random.default_rng([KILL_SEED, list(RUNS).index(algo)])
+    episodes, start, extended = RUNS[algo]
+    # After the first checkpoint (row 3) where the first update comes later than that.
+    windows = [(4 if start > 6 else 1, max(1, start - 2)), (start + 1, EXTEND_AT - 1), (extended, episodes - 2)]
     return [int(rng.integers(lo, hi + 1)) for lo, hi in windows]
 
 
@@ -83,17 +88,20 @@ def tensors(state) -> list:
 
 
 @pytest.mark.timeout(600)
-@pytest.mark.parametrize("algo", list(FIRST_UPDATE))
+@pytest.mark.parametrize("algo", list(RUNS))
 def test_a_run_killed_at_random_points_resumes_bit_identically(tmp_path, algo):
     ref, cut = tmp_path / "ref", tmp_path / "cut"
-    subprocess.run([*TRAIN, "--algo", algo, *ARGS, "--out", str(ref)], check=True, capture_output=True)
+    # The uninterrupted run trains beside the killed one: the kills follow progress.csv, not time.
+    whole = subprocess.Popen([*TRAIN, *args(algo), "--out", str(ref)], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE)
     points = kill_points(algo)
-    run_killed_at([*TRAIN, "--algo", algo, *ARGS, "--out", str(cut)], cut, points[0])
+    run_killed_at([*TRAIN, *args(algo), "--out", str(cut)], cut, points[0])
     for rows in points[1:]:
         run_killed_at([*TRAIN, "--resume", str(cut)], cut, rows)
     subprocess.run([*TRAIN, "--resume", str(cut)], check=True, capture_output=True)
+    assert whole.wait(timeout=300) == 0, whole.stderr.read().decode()[-2000:]
 
-    assert len(progress_rows(ref)) == EPISODES
+    assert len(progress_rows(ref)) == RUNS[algo][0]
     assert progress_rows(cut) == progress_rows(ref), f"killed after rows {points}"
     a, b = RunDir(ref).checkpoint(), RunDir(cut).checkpoint()
     assert a["complete"] and b["complete"] and a["stage"] == b["stage"] == 1
@@ -104,7 +112,7 @@ def test_a_run_killed_at_random_points_resumes_bit_identically(tmp_path, algo):
 
 
 def test_kill_points_fall_before_the_first_update_after_it_and_after_the_extension():
-    for algo, start in FIRST_UPDATE.items():
-        before, after, extended = kill_points(algo)
-        assert 1 <= before < start < after < EXTEND_AT < extended < EPISODES, (algo, kill_points(algo))
-        assert kill_points(algo) == [before, after, extended]  # seeded: the same every call
+    for algo, (episodes, start, extended) in RUNS.items():
+        before, after, late = kill_points(algo)
+        assert 1 <= before < start < after < EXTEND_AT < extended <= late < episodes, (algo, kill_points(algo))
+        assert kill_points(algo) == [before, after, late]  # seeded: the same every call

@@ -10,6 +10,7 @@ from pead.learn.run import resolve_device
 from tiny_runs import FAST, tiny
 
 
+@pytest.mark.slow
 def test_tensorboard_events_hold_charts_and_losses(tmp_path):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 

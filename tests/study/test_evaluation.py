@@ -1,6 +1,7 @@
 """Evaluation of a trained run: trained vs fixed K̂ vs untrained on held-out seeds and corners."""
 
 import numpy as np
+import pytest
 
 from pead.agents import ppo
 from pead.agents.ddpg import train
@@ -8,6 +9,7 @@ from pead.agents.ddpg import train
 from tiny_runs import FAST, tiny
 
 
+@pytest.mark.slow
 def test_eval_compares_trained_fixed_and_untrained_on_seeds_and_corners(tmp_path):
     from pead.study.evaluation import compare
 
@@ -33,6 +35,7 @@ def test_ppo_runs_evaluate_too(tmp_path):
     assert a.shape == (3, 6) and np.all(np.abs(a) <= 0.8)
 
 
+@pytest.mark.slow
 def test_env_overrides_reach_training_and_evaluation(tmp_path):
     from pead.study.evaluation import compare
 

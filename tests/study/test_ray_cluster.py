@@ -22,6 +22,8 @@ from tiny_runs import progress_rows
 ray = pytest.importorskip("ray", reason="the Ray engine is an optional extra: pip install 'pead[ray]'")
 from ray.cluster_utils import Cluster  # noqa: E402
 
+pytestmark = pytest.mark.slow
+
 #: Two DDPG runs of 16 episodes, a checkpoint every 2: long enough to lose a node mid-run.
 SPEC = """
 name = "cluster"

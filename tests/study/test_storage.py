@@ -116,6 +116,7 @@ def test_a_scheme_fsspec_cannot_serve_goes_through_pyarrow(tmp_path, monkeypatch
     assert store.pull("runs/r", tmp_path / "back") == 1 and (tmp_path / "back" / "a.txt").read_text() == "a"
 
 
+@pytest.mark.slow
 def test_a_local_sweep_at_a_uri_trains_in_scratch_and_a_relaunch_resumes_from_the_storage(tmp_path, monkeypatch):
     monkeypatch.setenv("PEAD_SCRATCH", str(tmp_path / "scratch"))
     spec = tmp_path / "spec.toml"

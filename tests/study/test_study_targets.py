@@ -53,6 +53,7 @@ def _cells(targets):
     return cells
 
 
+@pytest.mark.slow
 def test_the_targets_cover_issue_25s_study(shipped):
     targets = [load_target(n) for n in TARGETS if n != "extension"]
     cells = _cells(targets)
@@ -72,6 +73,7 @@ def test_the_targets_cover_issue_25s_study(shipped):
     assert {r.name for r in load_target("extension").runs} == {r.name for r in load_spec("extension")[1]}
 
 
+@pytest.mark.slow
 def test_each_target_fits_an_hour_on_two_cores_and_no_run_is_in_two(shipped):
     seen: dict[str, str] = {}
     for name in TARGETS:
@@ -89,6 +91,7 @@ def test_the_estimate_hands_runs_to_the_first_free_worker():
     assert estimate_minutes(runs, 60) == pytest.approx(2.25)
 
 
+@pytest.mark.slow
 def test_reproduce_lists_the_targets_and_one_targets_runs(shipped, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert main(["reproduce", "--target", "all", "--dry-run", "--workers", "2"]) == 0
@@ -133,6 +136,7 @@ seed = 0
 """
 
 
+@pytest.mark.slow
 def test_a_target_runs_into_the_study_storage_and_reports_it(tmp_path, monkeypatch, capsys):
     # A 2-episode target in place of the study's, at a storage URI (issue 24 left --storage off reproduce).
     spec = tmp_path / "tiny.toml"
@@ -164,6 +168,7 @@ def test_a_target_runs_into_the_study_storage_and_reports_it(tmp_path, monkeypat
     assert json.loads((tmp_path / "store" / "study.json").read_text())["targets"]["tiny"] == study["targets"]["tiny"]
 
 
+@pytest.mark.slow
 def test_every_archived_run_is_one_a_target_still_asks_for(shipped):
     # The committed compact copy (pead reproduce --archive) is restored as finished: each of its
     # runs must be a target's run with today's settings, and whole.

@@ -98,6 +98,7 @@ def _run_tiny(tmp_path, engine, algos='["ddpg", "ppo"]', **kw):
     return results, logs
 
 
+@pytest.mark.slow
 def test_a_local_sweep_runs_skips_finished_runs_and_resumes_an_interrupted_one(tmp_path):
     results, _ = _run_tiny(tmp_path, "local", workers=2)
     assert len(results) == 8 and not [r for r in results if "error" in r]
@@ -145,6 +146,7 @@ def _entry(minutes):
     return {"spec": "t.toml", "engine": "local", "cores": 2, "ran": 4, "wall_min": minutes}
 
 
+@pytest.mark.slow
 def test_an_archive_holds_finished_runs_compactly_restores_them_as_finished_and_reports_alike(tmp_path):
     results, _ = _run_tiny(tmp_path, "local", algos='["ars"]', workers=1)
     src, arch, fresh = tmp_path / "sweep", tmp_path / "archive", tmp_path / "fresh"
@@ -188,6 +190,7 @@ def test_an_archive_holds_finished_runs_compactly_restores_them_as_finished_and_
     assert archive(src, arch) == 1 and RunDir(arch / "runs" / results[1]["name"]).settings().same_run(old)
 
 
+@pytest.mark.slow
 def test_a_tiny_sweep_runs_on_a_local_ray_instance(tmp_path):
     pytest.importorskip("ray", reason="the Ray engine is an optional extra: pip install 'pead[ray]'")
     results, logs = _run_tiny(tmp_path, "ray", algos='["ddpg"]')
@@ -209,6 +212,7 @@ def test_the_specs_that_ship_with_pead_load_by_name():
     assert name == "paper" and len(runs) == 2 * (2 + 3) * 5 and {r.train["preset"] for r in runs} == {"hard"}
 
 
+@pytest.mark.slow
 def test_every_spec_and_study_target_that_ships_with_pead_loads(shipped_profiles):
     # A shipped spec that names a profile or key the code no longer has fails here, not at a user's run.
     for name in SPECS:
@@ -230,8 +234,8 @@ def test_a_spec_error_names_the_file(tmp_path):
 RESUMABLE = """
 name = "resumable"
 [base]
-episodes = 42
-extend_at = "34"
+episodes = 36
+extend_at = "32"
 num_envs = 2
 eval_episodes = 2
 [[grid]]
@@ -246,21 +250,24 @@ seed = 3
 def test_a_sweep_killed_by_sigkill_and_relaunched_ends_as_an_uninterrupted_one(tmp_path):
     path = spec(tmp_path, RESUMABLE)
     cmd = [sys.executable, "-m", "pead.cli", "sweep", str(path), "--out"]
-    subprocess.run([*cmd, str(tmp_path / "ref")], check=True, capture_output=True)
-    (name,) = [p.name for p in (tmp_path / "ref" / "runs").iterdir()]
-    progress = tmp_path / "cut" / "runs" / name / "progress.csv"
+    # The uninterrupted sweep runs beside the killed one: the kill follows progress.csv, not time.
+    whole = subprocess.Popen([*cmd, str(tmp_path / "ref")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     # Its own process group: the kill takes the sweep and its workers, as kill -9 of a job does.
     proc = subprocess.Popen([*cmd, str(tmp_path / "cut")], stdout=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 200
     while proc.poll() is None and time.monotonic() < deadline:
-        if progress.exists() and len(progress.read_text().splitlines()) > 38:  # header + 38 rows
+        # The one run's directory (named by the profile the sweep's process resolves).
+        progress = list((tmp_path / "cut" / "runs").glob("*/progress.csv"))
+        if progress and len(progress[0].read_text().splitlines()) > 33:  # header + 33 rows
             break
         time.sleep(0.01)
     assert proc.poll() is None, "the sweep ended before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
+    name = progress[0].parent.name
     assert not (tmp_path / "cut" / "runs" / name / "summary.json").exists()
     subprocess.run([*cmd, str(tmp_path / "cut")], check=True, capture_output=True)
+    assert whole.wait(timeout=200) == 0, whole.stderr.read().decode()[-2000:]
     ref, cut = (RunDir(tmp_path / d / "runs" / name) for d in ("ref", "cut"))
     assert cut.progress()["reward"].tolist() == ref.progress()["reward"].tolist()
     evals = [json.loads((d.path / "eval.json").read_text()) for d in (ref, cut)]

@@ -35,6 +35,7 @@ def _study(out):
     return optuna.load_study(study_name=STUDY, storage=f"sqlite:///{out / 'tune.db'}")
 
 
+@pytest.mark.slow
 def test_tune_writes_a_profile_that_train_profile_tuned_then_uses(tmp_path, monkeypatch, capsys):
     out = tmp_path / "tune"
     assert main(["tune", *TINY, "--budget", "2", "--out", str(out)]) == 0
@@ -78,6 +79,7 @@ def _finished(out):
     return [(t.params, t.value) for t in _study(out).trials if t.state == state.COMPLETE]
 
 
+@pytest.mark.slow
 def test_a_search_killed_by_sigkill_resumes_without_losing_or_rerunning_a_finished_trial(tmp_path):
     # From DDPG's default profile (the tuned one), as a user's search starts.
     out, whole = tmp_path / "tune", tmp_path / "uninterrupted"
@@ -231,19 +233,22 @@ def test_only_trials_whose_driver_is_gone_are_failed_and_queued_again(tmp_path, 
         assert {k: retry.suggest_float(k, 1e-5, 1e-2, log=True) for k in dead.params} == dead.params
 
 
+@pytest.mark.slow
 def test_a_trial_below_the_median_training_reward_is_pruned_and_its_runs_stopped(tmp_path, capsys):
     out = tmp_path / "tune"
     # On paper-edge, whose early rewards spread widely between hyperparameters: some trial falls
     # below the median at a report well before its last episode (pinned by the seeded sampler:
-    # at episode 6 of 12, so its run still has half its episodes to go when the driver stops it;
-    # with 8 episodes the prune came at 6 of 8, and a driver that polled late found the run done).
-    argv = ["tune", *TINY, "--episodes", "12", "--mode", "pead", "--report-every", "2", "--budget", "7",
+    # trial 8 at episode 4 of 12, so its run still has most of its episodes to go when the
+    # driver stops it; with 8 episodes the prune came at 6 of 8, and a driver that polled late
+    # found the run done).
+    budget = 9
+    argv = ["tune", *TINY, "--episodes", "12", "--mode", "pead", "--report-every", "2", "--budget", str(budget),
             "--preset", "paper-edge"]
     assert main([*argv, "--out", str(out)]) == 0
     study = optuna.load_study(study_name="ddpg-paper-edge-pead-12ep", storage=f"sqlite:///{out / 'tune.db'}")
     pruned = [t for t in study.trials if t.state == optuna.trial.TrialState.PRUNED]
-    assert pruned and len(study.trials) == 7
-    assert f"{7 - len(pruned)} complete, {len(pruned)} pruned" in capsys.readouterr().out
+    assert pruned and len(study.trials) == budget
+    assert f"{budget - len(pruned)} complete, {len(pruned)} pruned" in capsys.readouterr().out
     for t in pruned:  # pruned at least 4 episodes before its run's end
         assert max(t.intermediate_values) <= 8
     # A run still training at the prune is stopped there, never finished or scored. One that
@@ -259,6 +264,7 @@ def test_every_learner_has_a_search_space():
     assert set(SPACES) == set(ALGOS)
 
 
+@pytest.mark.slow
 def test_a_search_over_two_plants_scores_a_trial_by_its_least_gain_over_fixed_k_hat(tmp_path, monkeypatch, capsys):
     # The committed profile as a new study's first trial: a search that continues from it.
     profiles = tmp_path / "profiles.toml"
@@ -285,6 +291,7 @@ def test_a_search_over_two_plants_scores_a_trial_by_its_least_gain_over_fixed_k_
         assert t.value == pytest.approx(min(gains.values()), abs=1e-12)
 
 
+@pytest.mark.slow
 def test_a_search_started_from_the_paper_profile_tries_the_papers_values_first(tmp_path):
     out = tmp_path / "tune"
     assert main(["tune", *TINY, "--budget", "1", "--start-from", "paper", "--out", str(out)]) == 0
@@ -294,6 +301,7 @@ def test_a_search_started_from_the_paper_profile_tries_the_papers_values_first(t
     assert study.trials[0].user_attrs["start_from"] == "paper"
 
 
+@pytest.mark.slow
 def test_a_search_queues_its_also_try_variants_right_after_the_start_profile(tmp_path):
     out = tmp_path / "tune"
     variant = "invert_gradients=true,noise_std=0.1"
@@ -332,6 +340,7 @@ def test_tune_refuses_an_unknown_plant_a_repeated_one_or_a_start_without_a_profi
         assert e.value.code == 2 and err.count("\n") == 1 and culprit in err, err
 
 
+@pytest.mark.slow
 def test_a_search_from_tuned_trains_every_trial_and_writes_its_choice_with_the_profiles_values_outside_the_space(
         tmp_path, monkeypatch):
     # extend_noise is no dimension of DDPG's space: a screen set it by hand after the last search.

@@ -1,5 +1,5 @@
 //! The paper's negative corner [−0.2 mm ×3, −0.5° ×3] under fixed K̂ and the best 6-D constant
-//! gain (`tests/insertion.rs`), control step by control step: the peak |F| and |M| the sensor saw
+//! gain (`tests/physics/insertion.rs`), control step by control step: the peak |F| and |M| the sensor saw
 //! and whether the episode overloaded. On `paper-edge` fixed K̂ overloads at the first step by a
 //! small margin (2.01 N·m against the 2 N·m limit), which makes this corner a sharp probe of how
 //! the coupling's transient is integrated; `--set physics.solver_iterations=N` and

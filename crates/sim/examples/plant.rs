@@ -1,7 +1,7 @@
 //! The plant of every preset: stiffness at the sensor point, K̂, the loop gains K̂_i·k_i at
 //! a = 0 and the coupled loop's largest eigenvalue, with the paper's literal K̂ and with the
 //! preset's own (tuned) K̂. `docs/physics.md` ("The family") prints this table, and
-//! `tests/plant.rs` checks the table's numbers against `SimConfig::loop_gains`.
+//! `tests/physics/plant.rs` checks the table's numbers against `SimConfig::loop_gains`.
 //!
 //! `cargo run --release -p pead-sim --example plant [-- --preset NAME]` (default: every preset).
 

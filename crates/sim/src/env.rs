@@ -152,7 +152,7 @@ impl AssemblyEnv {
 
     /// Every peg/block contact point after the last physics step (predicted ones included), in
     /// the world frame. Their impulses, summed as forces and moments about the sensor point,
-    /// balance the tared sensor wrench in quasi-static contact (`tests/contact.rs`).
+    /// balance the tared sensor wrench in quasi-static contact (`tests/physics/contact.rs`).
     pub fn contacts(&self) -> Vec<Contact> {
         self.cell().contacts(self.world())
     }

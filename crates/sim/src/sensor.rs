@@ -13,7 +13,7 @@ use pead_controller::Vec6;
 /// The coupling is a free `GenericJoint` whose six force-based motors are the spring. Each
 /// motor's `impulse` is the last substep's impulse along the end-effector axes, with the sign of
 /// the impulse on body 1 (the flange), so force = impulse / substep_dt (measured: hanging pegs
-/// give −m·g, see `crates/sim/tests/sensor.rs`).
+/// give −m·g, see `crates/sim/tests/physics/sensor.rs`).
 pub fn raw_wrench(world: &PhysicsWorld, info: &SceneInfo) -> Vec6 {
     let joint = world
         .impulse_joints

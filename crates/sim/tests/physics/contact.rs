@@ -2,7 +2,7 @@
 //! tared sensor wrench equals the contact wrench on the pegs (μ = 0, so normal impulses are all
 //! of it), and nothing penetrates more than 10 µm.
 
-mod common;
+use crate::common;
 use pead_sim::{SimConfig, sensor};
 
 fn frictionless() -> pead_sim::AssemblyEnv {

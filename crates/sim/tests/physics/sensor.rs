@@ -1,7 +1,7 @@
 //! The F/T sensor reads the coupling wrench: weight and gravity moment when hanging, zero once
 //! tared, and the coupling behaves as the configured stiffness.
 
-mod common;
+use crate::common;
 use pead_sim::rapier::prelude::*;
 use pead_sim::scene::{from_real, vector};
 use pead_sim::{SimConfig, sensor};

@@ -4,7 +4,7 @@
 //! (the `paper` plant of 0.2) the fixed K̂ fails at the negative corner where a 6-D constant
 //! gain succeeds.
 
-mod common;
+use crate::common;
 use pead_sim::{AssemblyEnv, SimConfig};
 
 #[test]

@@ -1,7 +1,7 @@
 //! A hole chamfer guides a peg group that starts offset above the holes; without one the same
 //! group rests on the rim. Penetration stays ≤ 10 µm either way.
 
-mod common;
+use crate::common;
 use pead_sim::SimConfig;
 
 /// Depth reached after pushing the group, offset 0.15 mm in x, 1.5 mm down from 1 mm above the

@@ -2,7 +2,7 @@
 //! contacts that cannot close within a step stay out of the solver, and a pre-loaded corner
 //! episode runs the same with and without it.
 
-mod common;
+use crate::common;
 use pead_sim::{AssemblyEnv, SimConfig};
 
 /// (narrow-phase points within the prediction distance, solver contacts) after one step.

@@ -1,4 +1,4 @@
-//! Helpers shared by the physics behaviour tests (included with `mod common;`).
+//! Helpers shared by the physics behaviour tests (`main.rs`'s `mod common`).
 #![allow(dead_code, missing_docs)]
 
 use pead_sim::rapier::prelude::*;
