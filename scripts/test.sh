@@ -39,7 +39,7 @@ bash scripts/check_cpu_levels.sh
 stage "one wheel on every CPython 3.10-3.13"
 bash scripts/check_pythons.sh
 # tests/test_install.py installs the same wheel instead of building another.
-PEAD_WHEEL=$(ls target/wheels/pead-*.whl)
+PEAD_WHEEL=$(ls "$PWD"/target/wheels/pead-*.whl)
 export PEAD_WHEEL
 stage "pytest"
 .venv/bin/python -m pytest -q --durations=15 tests

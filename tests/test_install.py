@@ -20,8 +20,10 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.mark.timeout(600)
 def test_an_installed_pead_reproduces_the_paper_study_from_its_packaged_spec(tmp_path):
     wheel = os.environ.get("PEAD_WHEEL", "")
-    if wheel and not Path(wheel).is_file():
-        pytest.fail(f"PEAD_WHEEL={wheel}: no such wheel")
+    if wheel:
+        wheel = str(Path(wheel).resolve())  # pip runs in tmp_path
+        if not Path(wheel).is_file():
+            pytest.fail(f"PEAD_WHEEL={wheel}: no such wheel")
     if not wheel and shutil.which("cargo") is None:
         pytest.skip("pip builds pead's Rust core: needs cargo")
     venv = tmp_path / "venv"
