@@ -57,12 +57,13 @@ def test_auto_extension_fires_on_a_plateau(tmp_path):
     assert [r["action_dim"] for r in rows[:4]] == [3] * 4 and rows[-1]["action_dim"] == 6
 
 
-# The Python API as a user calls it: DDPG's defaults (the paper's values), one thread.
+# The Python API as a user calls it: DDPG's defaults (the paper's values), on the thread count
+# argv[2] gives (the resume may use another: results do not depend on it).
 SCRIPT = """
 import sys
 from pead.agents.ddpg import DDPGConfig, train
 from pead.learn.settings import TrainConfig
-train(TrainConfig(mode="pead", episodes=38, extend_at="32", num_envs=2, threads=1, out=sys.argv[1],
+train(TrainConfig(mode="pead", episodes=38, extend_at="32", num_envs=2, threads=int(sys.argv[2]), out=sys.argv[1],
                   checkpoint_every=3), DDPGConfig(), resume=True)
 """
 
@@ -71,8 +72,8 @@ train(TrainConfig(mode="pead", episodes=38, extend_at="32", num_envs=2, threads=
 @pytest.mark.timeout(300)
 def test_a_run_killed_by_sigkill_resumes_bit_identically(tmp_path):
     ref, cut = tmp_path / "ref", tmp_path / "cut"
-    whole = subprocess.Popen([sys.executable, "-c", SCRIPT, str(ref)])  # beside the killed one
-    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(cut)])
+    whole = subprocess.Popen([sys.executable, "-c", SCRIPT, str(ref), "1"])  # beside the killed one
+    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(cut), "1"])
     # Killed after updates have started (episode 30) and after the extension (32).
     kill_after = int(np.random.default_rng(48).integers(34, 37))
     deadline = time.monotonic() + 240
@@ -85,7 +86,8 @@ def test_a_run_killed_by_sigkill_resumes_bit_identically(tmp_path):
     state = load_checkpoint(cut / "checkpoint.pt")
     assert not state["complete"] and 32 <= len(state["rows"]) < 38, len(state["rows"])
     assert state["stage"] == 1, "the checkpoint is past the extension"
-    subprocess.run([sys.executable, "-c", SCRIPT, str(cut)], check=True)
+    # Resumed on two threads: the 2 envs become two worlds of one cell instead of one of two.
+    subprocess.run([sys.executable, "-c", SCRIPT, str(cut), "2"], check=True)
     assert whole.wait(timeout=240) == 0
     assert progress_rows(cut) == progress_rows(ref)
     assert len(progress_rows(ref)) == 38

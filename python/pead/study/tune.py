@@ -9,9 +9,10 @@ How a search runs:
   objective is (learner, schedule, preset, seeds, search space); resuming it with another is a
   ``ConfigError``.
 - **A trial is ordinary training runs.** Its hyperparameters are drawn from ``SPACES[algo]`` by a
-  TPE sampler seeded by the trial's place in the search (ask/tell; ``trial_sampler``), and it trains one run per search seed through the learner's
-  ``Algo.train``, each in its own process, into ``OUT/trials/N/sSEED`` (a normal run
-  directory: settings, progress.csv, checkpoint, TensorBoard, and ``tune.log``).
+  TPE sampler seeded by the trial's place in the search (ask/tell; ``trial_sampler``), and it
+  trains one run per search seed through the learner's ``Algo.train``, each in its own process,
+  into ``OUT/trials/N/sSEED`` (a normal run directory: settings, progress.csv, checkpoint,
+  TensorBoard, and ``tune.log``).
 - **Pruning on training reward.** The driver reads the runs' progress.csv and reports the mean
   training reward of the last ``report_every`` episodes (mean over the seeds) at every multiple
   of it; a median pruner (after 5 trials and a third of the episodes) stops trials below the
